@@ -43,6 +43,7 @@ endif()
 add_subdirectory(core)
 add_subdirectory(hal)
 add_subdirectory(firmware)
+add_subdirectory(host)
 add_subdirectory(tools)
 
 if(GEOREF_BUILD_TESTS)

@@ -1,0 +1,15 @@
+# host: the ground-side calibration (see README.md). Uses core for every frame and rotation.
+# One header-only interface for the shared camera model; each part has its own cmake file so that
+# the libraries can grow independently:
+#   georef_host_bundle   photogrammetric model, least-squares engine, AT, covariances (bundle.cmake)
+#   georef_host_project  the calibration project folder: reading, validating, writing; the
+#                        calibration-flight simulator (project.cmake)
+add_library(georef_host_model INTERFACE)
+target_include_directories(georef_host_model INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(georef_host_model INTERFACE georef_core)
+
+foreach(part bundle project calibration)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake)
+    include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake)
+  endif()
+endforeach()
