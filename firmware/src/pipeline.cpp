@@ -20,7 +20,12 @@ class Pipeline::Samples : public core::decode::NavSampleSink {
   explicit Samples(Pipeline& p) : p_(p) {}
   void on_sample(const core::NavSample& s) override {
     ++p_.counters_.nav_samples;
-    if (p_.georef_->push_nav(s) != core::NavPushResult::kAccepted) ++p_.counters_.nav_rejected;
+    if (p_.georef_->push_nav(s) != core::NavPushResult::kAccepted) {
+      ++p_.counters_.nav_rejected;
+      return;
+    }
+    p_.counters_.last_nav_status = s.status;
+    p_.counters_.last_nav_time = s.t_gps;
   }
 
  private:

@@ -42,6 +42,9 @@ struct PipelineCounters {
   std::uint64_t nav_samples = 0;
   std::uint64_t nav_rejected = 0;  ///< samples the history refused (out of order, invalid)
   std::uint64_t time_fixes = 0;
+  /// The newest accepted solution's status and time (for status lines); kInvalid before any.
+  core::NavStatus last_nav_status = core::NavStatus::kInvalid;
+  core::GpsTime last_nav_time;
 };
 
 class Pipeline {

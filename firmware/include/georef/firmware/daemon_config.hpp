@@ -1,0 +1,102 @@
+// georefd's configuration: one TOML file (docs/georefd.md documents every key). Read and
+// validated once at start; a wrong key, type or value is rejected with "file:line:column: key:
+// expected ...". After that the daemon only reads these plain values.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "georef/core/decode/decoder_set.hpp"
+#include "georef/firmware/pipeline.hpp"
+#include "georef/hal/gpio_edge.hpp"
+#include "georef/hal/serial_settings.hpp"
+
+namespace georef::firmware {
+
+/// How the receiver's port is opened.
+enum class PortKind : std::uint8_t {
+  kSerial,  ///< a UART or USB serial adapter, through libserialport
+  kFd,      ///< a pty, FIFO or file (tests, socat, stream players): plain reads, reopened by path
+};
+
+/// Where an edge input comes from.
+enum class EdgeInputKind : std::uint8_t {
+  kNone,
+  kMarks,      ///< camera events: the receiver's event marks in the stream (no host edge)
+  kGpio,       ///< a GPIO line through libgpiod (kernel-stamped, CLOCK_MONOTONIC)
+  kKernelPps,  ///< PPS: /dev/ppsN (RFC 2783)
+  kEdgeFifo,   ///< replay twin: "edge <line> <rise|fall> <t_mono_ns>" lines from a FIFO
+};
+
+struct EdgeInputConfig {
+  EdgeInputKind kind = EdgeInputKind::kNone;
+  hal::GpioLineConfig gpio;    ///< kGpio
+  std::string device;          ///< kKernelPps: /dev/ppsN
+  std::string fifo_path;       ///< kEdgeFifo
+  unsigned int fifo_line = 0;  ///< kEdgeFifo: the line number to take from the FIFO
+};
+
+enum class EoFormat : std::uint8_t { kCsv, kJsonLines };
+
+struct DaemonConfig {
+  std::string source_path;       ///< the configuration file (for messages and the recording)
+  std::string source_text;       ///< its content (recorded at start, so that replay uses the same)
+  std::string calibration_text;  ///< the calibration file's content (recorded too), if any
+
+  // [receiver]
+  std::string port_path;
+  PortKind port_kind = PortKind::kSerial;
+  hal::SerialSettings serial;
+
+  // [camera], [pps], [navigation], [frame], [calibration]: everything the pipeline needs.
+  PipelineConfig pipeline;
+  EdgeInputConfig camera;
+  EdgeInputConfig pps;
+  std::string calibration_path;  ///< empty: the mount given inline (or the default)
+
+  // [output]
+  std::string eo_log_path;  ///< strftime patterns (UTC) expanded at start
+  EoFormat eo_format = EoFormat::kCsv;
+  std::string feed_socket_path;  ///< empty: no live feed
+  unsigned int feed_socket_mode = 0660;
+  double status_interval_s = 60.0;  ///< 0: only on SIGUSR1
+
+  // [recorder]
+  bool recorder_enabled = true;
+  std::string recording_dir;
+  std::string recording_prefix = "flight";
+  std::int64_t recorder_flush_interval_ns = 500'000'000;
+  bool recorder_fsync = true;
+
+  // [realtime]
+  bool lock_memory = false;
+  int sched_fifo_priority = 0;  ///< 0: off, else 1..99
+
+  // [daemon]
+  std::int64_t timer_period_ns = 10'000'000;  ///< the event loop's timer (what replay re-creates)
+};
+
+struct ConfigResult {
+  std::optional<DaemonConfig> config;
+  std::string error;  ///< one line: "file:line:column: key: expected ..."
+};
+
+/// Reads the calibration file a configuration names: its text, or an error.
+struct CalibrationText {
+  bool ok = false;
+  std::string text;   ///< the file's content
+  std::string error;  ///< one line
+};
+using CalibrationLoader = CalibrationText (*)(const std::string& path, void* context);
+
+/// Parses and validates `path`. The calibration file it names is read too (its errors carry its
+/// own path). Never throws.
+ConfigResult load_daemon_config(const std::string& path);
+/// The same from text; `name` stands for the file name in messages. `loader` (with `context`)
+/// supplies the calibration file: by default it is read from disk; a replay supplies the text
+/// recorded beside the configuration instead.
+ConfigResult parse_daemon_config(const std::string& text, const std::string& name,
+                                 CalibrationLoader loader = nullptr, void* context = nullptr);
+
+}  // namespace georef::firmware

@@ -1,0 +1,623 @@
+#include "georef/firmware/daemon.hpp"
+
+#include <poll.h>
+#include <sched.h>
+#include <signal.h>
+#include <sys/mman.h>
+#include <sys/signalfd.h>
+#include <systemd/sd-daemon.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cinttypes>
+#include <cstdio>
+#include <cstring>
+
+#include "georef/firmware/edge_fifo.hpp"
+#include "georef/firmware/eo_csv.hpp"
+#include "georef/firmware/eo_jsonl.hpp"
+#include "georef/firmware/eo_log.hpp"
+#include "georef/firmware/live_feed.hpp"
+#include "georef/firmware/pipeline.hpp"
+#include "georef/firmware/recording_writer.hpp"
+#include "georef/hal/fd_stream.hpp"
+#include "georef/hal/gpio_edge.hpp"
+#include "georef/hal/pps.hpp"
+#include "georef/hal/serial_stream.hpp"
+
+// Set by a build that counts heap allocations (georefd-alloc-count links such a counter): the
+// status line then reports the allocations since start-up, which must stay 0.
+extern "C" std::size_t georef_allocation_count() __attribute__((weak));
+
+namespace georef::firmware {
+namespace {
+
+constexpr std::uint16_t kCameraLine = 0;  // the recording's line ids (what replay expects)
+constexpr std::uint16_t kPpsLine = 1;
+constexpr std::uint16_t kNoteStart = 1;
+constexpr std::uint16_t kNoteStop = 2;
+constexpr std::int64_t kKernelPpsServiceNs = 100'000'000;  // /dev/ppsN keeps the newest pulse only
+
+std::int64_t mono_now() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+std::int64_t real_now() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+double cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// Latency from the read of the bytes that completed a bracket to the EO record's write, in
+// 1 us buckets up to 20 ms (beyond: the last bucket). Fixed memory.
+class LatencyHistogram {
+ public:
+  static constexpr std::size_t kBuckets = 20'000;
+  void add(std::int64_t ns) {
+    const std::int64_t us = std::max<std::int64_t>(0, ns / 1000);
+    ++counts_[std::min<std::size_t>(static_cast<std::size_t>(us), kBuckets - 1)];
+    ++total_;
+  }
+  /// The q-quantile in microseconds (upper edge of its bucket); -1 when empty.
+  [[nodiscard]] double quantile_us(double q) const {
+    if (total_ == 0) return -1.0;
+    const auto target = static_cast<std::uint64_t>(q * static_cast<double>(total_ - 1)) + 1;
+    std::uint64_t seen = 0;
+    for (std::size_t i = 0; i < kBuckets; ++i) {
+      seen += counts_[i];
+      if (seen >= target) return static_cast<double>(i + 1);
+    }
+    return static_cast<double>(kBuckets);
+  }
+  [[nodiscard]] std::uint64_t total() const { return total_; }
+
+ private:
+  std::uint32_t counts_[kBuckets] = {};
+  std::uint64_t total_ = 0;
+};
+
+}  // namespace
+
+struct Daemon::State final : core::EoSink {
+  DaemonConfig config;
+  DaemonOptions options;
+
+  Pipeline pipeline;
+  EoLog eo_log;
+  LiveFeed feed;
+  rec::RecordingWriter recorder;
+  std::string recording_path;
+  bool recording = false;
+
+  std::unique_ptr<hal::ByteStream> receiver;
+  hal::DeviceStream* receiver_device = nullptr;  // the same object (for can_reopen)
+  hal::GpioEdgeSource camera_gpio;
+  hal::GpioPpsSource pps_gpio;
+  hal::KernelPpsSource pps_kernel;
+  // Edge FIFOs: one per distinct path; each serves the camera and/or PPS line numbers.
+  struct FifoInput {
+    EdgeFifo fifo;
+    std::string path;
+    bool camera = false;
+    bool pps = false;
+  };
+  FifoInput fifos[2];
+  std::size_t fifo_count = 0;
+  std::uint64_t camera_sequence = 0;
+  std::uint64_t pps_sequence = 0;
+  std::uint64_t fifo_other_lines = 0;
+
+  int signal_fd = -1;
+  bool stop = false;
+  bool input_ended = false;
+
+  // The timer grid (see the header): ticks at t0 + k * period.
+  bool timer_started = false;
+  std::int64_t next_tick_ns = 0;
+
+  std::int64_t start_mono_ns = 0;
+  double start_cpu_s = 0.0;
+  std::int64_t next_status_ns = 0;
+  std::int64_t next_kernel_pps_ns = 0;
+  std::uint64_t watchdog_period_ns = 0;
+  std::int64_t next_watchdog_ns = 0;
+  std::size_t allocations_at_ready = 0;
+
+  // The sink's state.
+  char line[4096] = {};
+  std::uint64_t eo_records = 0;
+  std::uint64_t eo_no_pose = 0;
+  std::uint64_t eo_flagged = 0;
+  bool in_bytes = false;
+  std::int64_t bytes_read_ns = 0;
+  LatencyHistogram latency;
+  std::uint64_t status_requests = 0;
+  std::uint64_t log_reopens = 0;
+
+  void on_eo(const core::EoRecord& record) override {
+    ++eo_records;
+    eo_no_pose += record.has_pose() ? 0 : 1;
+    eo_flagged += record.flags != 0 ? 1 : 0;
+    const std::size_t n = config.eo_format == EoFormat::kCsv
+                              ? format_eo_csv_row(record, line, sizeof line)
+                              : format_eo_json_line(record, line, sizeof line);
+    if (n == 0) return;  // cannot happen with 4 KiB (see the formatters); never a partial line
+    eo_log.write_line(line, n);
+    feed.send_line(line, n);
+    if (in_bytes) latency.add(mono_now() - bytes_read_ns);
+  }
+
+  // --- the timer grid and the recording --------------------------------------------------------
+
+  void advance_timer(std::int64_t t_ns) {
+    if (!timer_started) {
+      timer_started = true;
+      next_tick_ns = t_ns;
+    }
+    while (next_tick_ns <= t_ns) {
+      pipeline.on_timer(next_tick_ns);
+      next_tick_ns += config.timer_period_ns;
+    }
+  }
+
+  void record_edge(std::uint16_t line_id, rec::EdgeSource source, bool rising,
+                   std::uint64_t sequence, std::int64_t t_edge_ns, std::int64_t t_source_ns,
+                   std::int64_t t_read_ns, std::uint8_t flags, std::uint32_t uncertainty_ns) {
+    advance_timer(t_read_ns);
+    if (recording) {
+      rec::EdgeRecord e;
+      e.line = line_id;
+      e.edge = rising ? rec::EdgeKind::kRising : rec::EdgeKind::kFalling;
+      e.source = source;
+      e.flags = flags;
+      e.sequence = sequence;
+      e.t_kernel_ns = t_edge_ns;
+      e.t_source_ns = t_source_ns;
+      e.t_read_ns = t_read_ns;
+      e.uncertainty_ns = uncertainty_ns;
+      recorder.append_edge(e);
+    }
+  }
+
+  void on_camera(bool rising, std::uint64_t sequence, std::int64_t t_edge_ns,
+                 std::int64_t t_read_ns, std::uint8_t flags) {
+    record_edge(kCameraLine, rec::EdgeSource::kGpio, rising, sequence, t_edge_ns, t_edge_ns,
+                t_read_ns, flags, 0);
+    pipeline.on_camera_edge(t_edge_ns);
+  }
+
+  void on_pps(const hal::PpsPulse& p, rec::EdgeSource source) {
+    record_edge(kPpsLine, source, true, p.sequence, p.t_mono_ns, p.t_source_ns, p.t_read_ns,
+                p.flags,
+                static_cast<std::uint32_t>(std::min<std::int64_t>(p.uncertainty_ns, 0xFFFFFFFF)));
+    pipeline.on_pps_edge(p.t_mono_ns);
+  }
+
+  // --- inputs ------------------------------------------------------------------------------------
+
+  void service_receiver() {
+    if (!receiver) return;
+    std::uint8_t buf[4096];
+    // Bounded per turn so that a flooding port cannot starve the edges.
+    for (int i = 0; i < 16; ++i) {
+      const hal::ReadResult r = receiver->read(buf, sizeof buf);
+      if (r.status == hal::ReadStatus::kData) {
+        advance_timer(r.t_mono_ns);
+        if (recording) recorder.append_bytes(0, r.t_mono_ns, buf, r.bytes);
+        in_bytes = true;
+        bytes_read_ns = r.t_mono_ns;
+        pipeline.on_bytes(r.t_mono_ns, buf, r.bytes);
+        in_bytes = false;
+        continue;
+      }
+      if (r.status == hal::ReadStatus::kEnd ||
+          (r.status == hal::ReadStatus::kDown && !receiver_device->can_reopen())) {
+        input_ended = true;
+      }
+      return;
+    }
+  }
+
+  void service_camera_gpio() {
+    if (camera_gpio.service() < 0) return;
+    hal::EdgeEvent e;
+    while (camera_gpio.pop(e)) {
+      on_camera(e.edge == hal::Edge::kRising, e.sequence, e.t_kernel_ns, e.t_read_ns, e.flags);
+    }
+  }
+
+  void service_pps_gpio() {
+    if (pps_gpio.service() < 0) return;
+    hal::PpsPulse p;
+    while (pps_gpio.pop(p)) on_pps(p, rec::EdgeSource::kPpsGpio);
+  }
+
+  void service_pps_kernel() {
+    pps_kernel.service();
+    hal::PpsPulse p;
+    while (pps_kernel.pop(p)) on_pps(p, rec::EdgeSource::kPpsKernel);
+  }
+
+  void service_fifo(FifoInput& in) {
+    in.fifo.service([&](const FifoEdge& e) {
+      if (in.camera && e.line == config.camera.fifo_line) {
+        on_camera(e.rising, ++camera_sequence, e.t_mono_ns, e.t_read_ns, 0);
+      } else if (in.pps && e.line == config.pps.fifo_line && e.rising) {
+        hal::PpsPulse p;
+        p.t_mono_ns = e.t_mono_ns;
+        p.t_source_ns = e.t_mono_ns;
+        p.t_read_ns = e.t_read_ns;
+        p.sequence = ++pps_sequence;
+        on_pps(p, rec::EdgeSource::kPpsGpio);
+      } else {
+        ++fifo_other_lines;
+      }
+    });
+  }
+
+  void handle_signals() {
+    signalfd_siginfo info{};
+    while (::read(signal_fd, &info, sizeof info) == static_cast<ssize_t>(sizeof info)) {
+      switch (info.ssi_signo) {
+        case SIGTERM:
+        case SIGINT:
+          stop = true;
+          break;
+        case SIGHUP: {
+          std::string error;
+          ++log_reopens;
+          if (!eo_log.reopen(error)) std::fprintf(stderr, "georefd: %s\n", error.c_str());
+          break;
+        }
+        case SIGUSR1:
+          ++status_requests;
+          print_status();
+          break;
+        default:
+          break;
+      }
+    }
+  }
+
+  void print_status() const {
+    char text[1024];
+    const std::size_t n = status(text, sizeof text);
+    text[n] = '\0';
+    std::fprintf(stderr, "georefd: %s\n", text);
+  }
+
+  std::size_t status(char* out, std::size_t capacity) const {
+    if (capacity == 0) return 0;
+    const PipelineCounters& pc = pipeline.counters();
+    const core::Georeferencer& g = pipeline.georeferencer();
+    const core::ClockMapping clock = g.clock().map(mono_now());
+    const auto& dc = pipeline.decoders().decoders();
+    std::uint64_t frames = 0, crc = 0, skipped = 0;
+    for (std::size_t i = 0; i < dc.size(); ++i) {
+      frames += dc.decoder(i).counters().frames_accepted;
+      crc += dc.decoder(i).counters().checksum_failures;
+      skipped += dc.decoder(i).counters().bytes_skipped;
+    }
+    const double up_s = 1e-9 * static_cast<double>(mono_now() - start_mono_ns);
+    const double cpu_s = cpu_seconds() - start_cpu_s;
+    const hal::StreamState port = receiver ? receiver->state() : hal::StreamState::kClosed;
+    const char* port_state = port == hal::StreamState::kOpen    ? "open"
+                             : port == hal::StreamState::kDown  ? "down"
+                             : port == hal::StreamState::kEnded ? "ended"
+                                                                : "closed";
+    const rec::WriterCounters* rc = recording ? &recorder.counters() : nullptr;
+    long long allocations = -1;
+    if (georef_allocation_count != nullptr) {
+      allocations = static_cast<long long>(georef_allocation_count() - allocations_at_ready);
+    }
+    const int n = std::snprintf(
+        out, capacity,
+        "up %.1f s; port %s, %" PRIu64 " bytes, %" PRIu64 " frames, %" PRIu64
+        " checksum failures, %" PRIu64 " bytes skipped, %" PRIu64 " reopens; nav %s, %" PRIu64
+        " samples (%" PRIu64 " rejected); clock %s (%" PRIu64 " PPS, %" PRIu64
+        " unpaired); events %" PRIu64 " (camera edges %" PRIu64 ", marks %" PRIu64 "); EO %" PRIu64
+        " (%" PRIu64 " no pose, %" PRIu64 " flagged); drops: queue %" PRIu64 ", eo-log %" PRIu64
+        ", recorder %" PRIu64 ", feed %" PRIu64
+        "; recorder %s%s; cpu %.3f s "
+        "(%.4f %% of a core); latency p50 %.0f us p99 %.0f us (%" PRIu64
+        "); feed clients %zu; "
+        "allocations since start-up %lld",
+        up_s, port_state, pc.bytes, frames, crc, skipped,
+        receiver ? receiver->counters().reopens : 0, core::to_string(pc.last_nav_status),
+        pc.nav_samples, pc.nav_rejected, core::to_string(clock.status), pc.pps_edges,
+        pc.pps_unpaired, g.counters().events, pc.camera_edges, pc.marks, eo_records, eo_no_pose,
+        eo_flagged, g.counters().queue_overflows, eo_log.counters().write_errors,
+        rc ? rc->records_dropped : 0, feed.counters().dropped_slow, recording ? "on" : "off",
+        rc && rc->disk_full ? " (DISK FULL)" : "", cpu_s, up_s > 0 ? 100.0 * cpu_s / up_s : 0.0,
+        latency.quantile_us(0.5), latency.quantile_us(0.99), latency.total(), feed.clients(),
+        allocations);
+    if (n < 0) return 0;
+    return std::min(static_cast<std::size_t>(n), capacity - 1);
+  }
+
+  // --- start-up ----------------------------------------------------------------------------------
+
+  bool open_receiver(std::string& error) {
+    if (config.port_kind == PortKind::kSerial) {
+      hal::SerialOptions o;
+      o.settings = config.serial;
+      auto serial = std::make_unique<hal::SerialStream>(o);
+      if (!serial->open(config.port_path)) {
+        // A port that is missing now may come (USB adapter plugged in late): keep retrying.
+        std::fprintf(stderr, "georefd: %s: %s (retrying)\n", config.port_path.c_str(),
+                     serial->last_error().c_str());
+      }
+      receiver_device = serial.get();
+      receiver = std::move(serial);
+    } else {
+      hal::FdOptions o;
+      o.baud = config.serial.baud;
+      auto fd = std::make_unique<hal::FdStream>(o);
+      if (!fd->open_path(config.port_path)) {
+        std::fprintf(stderr, "georefd: %s: %s (retrying)\n", config.port_path.c_str(),
+                     fd->last_error().c_str());
+      }
+      receiver_device = fd.get();
+      receiver = std::move(fd);
+    }
+    (void)error;
+    return true;
+  }
+
+  bool open_edges(std::string& error) {
+    if (config.camera.kind == EdgeInputKind::kGpio && !camera_gpio.open(config.camera.gpio)) {
+      error = "camera GPIO: " + camera_gpio.last_error();
+      return false;
+    }
+    if (config.pps.kind == EdgeInputKind::kGpio && !pps_gpio.open(config.pps.gpio)) {
+      error = "PPS GPIO: " + pps_gpio.last_error();
+      return false;
+    }
+    if (config.pps.kind == EdgeInputKind::kKernelPps && !pps_kernel.open(config.pps.device)) {
+      error = "PPS: " + pps_kernel.last_error();
+      return false;
+    }
+    auto add_fifo = [&](const std::string& path, bool camera) {
+      for (std::size_t i = 0; i < fifo_count; ++i) {
+        if (fifos[i].path == path) {
+          (camera ? fifos[i].camera : fifos[i].pps) = true;
+          return true;
+        }
+      }
+      FifoInput& in = fifos[fifo_count++];
+      in.path = path;
+      (camera ? in.camera : in.pps) = true;
+      if (!in.fifo.open(path)) {
+        error = path + ": " + in.fifo.stream().last_error();
+        return false;
+      }
+      return true;
+    };
+    if (config.camera.kind == EdgeInputKind::kEdgeFifo &&
+        !add_fifo(config.camera.fifo_path, true)) {
+      return false;
+    }
+    if (config.pps.kind == EdgeInputKind::kEdgeFifo && !add_fifo(config.pps.fifo_path, false)) {
+      return false;
+    }
+    return true;
+  }
+
+  bool open_recorder(std::string& error, std::int64_t now_mono, std::int64_t now_real) {
+    if (!config.recorder_enabled) return true;
+    rec::WriterOptions o;
+    o.flush_interval_ns = config.recorder_flush_interval_ns;
+    o.fsync = config.recorder_fsync;
+    o.creator = "georefd 0.1.0";
+    const rec::Status st =
+        recorder.open_new(config.recording_dir, config.recording_prefix, o, now_real, now_mono);
+    if (st != rec::Status::kOk) {
+      error = config.recording_dir + ": cannot create a recording: " + rec::status_name(st) + " (" +
+              std::strerror(recorder.counters().last_errno) + ")";
+      return false;
+    }
+    recording = true;
+    recording_path = recorder.path();
+    // What was in force, first: a replay configures itself from these.
+    recorder.append_blob(now_mono, rec::BlobKind::kConfig, config.source_path, config.source_text);
+    if (!config.calibration_text.empty()) {
+      recorder.append_blob(now_mono, rec::BlobKind::kCalibration, config.calibration_path,
+                           config.calibration_text);
+    }
+    recorder.append_note(now_mono, kNoteStart, "georefd start");
+    return true;
+  }
+
+  bool open_signals(std::string& error) {
+    sigset_t set;
+    sigemptyset(&set);
+    for (int s : {SIGTERM, SIGINT, SIGHUP, SIGUSR1}) sigaddset(&set, s);
+    if (sigprocmask(SIG_BLOCK, &set, nullptr) != 0) {
+      error = std::string("sigprocmask: ") + std::strerror(errno);
+      return false;
+    }
+    signal(SIGPIPE, SIG_IGN);  // a live-feed client that left must not kill us
+    signal_fd = signalfd(-1, &set, SFD_NONBLOCK | SFD_CLOEXEC);
+    if (signal_fd < 0) {
+      error = std::string("signalfd: ") + std::strerror(errno);
+      return false;
+    }
+    return true;
+  }
+
+  void apply_realtime() {
+    if (config.lock_memory && mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+      std::fprintf(stderr,
+                   "georefd: realtime.lock_memory: mlockall failed (%s); running without (needs "
+                   "CAP_IPC_LOCK or LimitMEMLOCK=infinity in the unit)\n",
+                   std::strerror(errno));
+    }
+    if (config.sched_fifo_priority > 0) {
+      sched_param p{};
+      p.sched_priority = config.sched_fifo_priority;
+      if (sched_setscheduler(0, SCHED_FIFO, &p) != 0) {
+        std::fprintf(stderr,
+                     "georefd: realtime.sched_fifo_priority %d: not permitted (%s); running "
+                     "with the normal scheduler (needs CAP_SYS_NICE or LimitRTPRIO in the unit)\n",
+                     config.sched_fifo_priority, std::strerror(errno));
+      }
+    }
+  }
+};
+
+Daemon::Daemon(DaemonConfig config, DaemonOptions options) : s_(std::make_unique<State>()) {
+  s_->config = std::move(config);
+  s_->options = options;
+}
+
+Daemon::~Daemon() {
+  if (s_ && s_->signal_fd >= 0) ::close(s_->signal_fd);
+}
+
+bool Daemon::start(std::string& error) {
+  State& s = *s_;
+  if (const core::ConfigCheck c = s.pipeline.configure(s.config.pipeline, s); !c.ok()) {
+    error = s.config.source_path + ": " + c.field + ": expected " + c.expected;
+    return false;
+  }
+  const std::int64_t now_real = real_now();
+  const std::string eo_path = expand_time_pattern(s.config.eo_log_path, now_real / 1'000'000'000);
+  if (!s.eo_log.open(eo_path, s.config.eo_format == EoFormat::kCsv ? eo_csv_header() : "", error)) {
+    return false;
+  }
+  if (!s.config.feed_socket_path.empty() &&
+      !s.feed.open(s.config.feed_socket_path, s.config.feed_socket_mode, error)) {
+    return false;
+  }
+  if (!s.open_signals(error)) return false;
+  if (!s.open_edges(error)) return false;
+  const std::int64_t now_mono = mono_now();
+  if (!s.open_recorder(error, now_mono, now_real)) return false;
+  s.advance_timer(now_mono);  // the grid starts at the first record
+  if (!s.open_receiver(error)) return false;
+  s.apply_realtime();
+
+  s.start_mono_ns = now_mono;
+  s.start_cpu_s = cpu_seconds();
+  s.next_status_ns = s.config.status_interval_s > 0
+                         ? now_mono + static_cast<std::int64_t>(s.config.status_interval_s * 1e9)
+                         : INT64_MAX;
+  s.next_kernel_pps_ns = now_mono;
+  std::uint64_t watchdog_us = 0;
+  if (sd_watchdog_enabled(0, &watchdog_us) > 0 && watchdog_us > 0) {
+    s.watchdog_period_ns = watchdog_us * 1000 / 2;
+    s.next_watchdog_ns = now_mono;
+  }
+  std::fprintf(stderr, "georefd: started; EO log %s%s%s; receiver %s\n", eo_path.c_str(),
+               s.recording ? "; recording " : "", s.recording ? s.recording_path.c_str() : "",
+               s.config.port_path.c_str());
+  sd_notify(0, "READY=1\nSTATUS=running");
+  if (georef_allocation_count != nullptr) s.allocations_at_ready = georef_allocation_count();
+  return true;
+}
+
+int Daemon::run() {
+  State& s = *s_;
+  pollfd fds[8];
+  enum Slot { kSignal, kReceiver, kCamera, kPps, kFifo0, kFifo1, kFeed, kSlots };
+  static_assert(kSlots <= 8);
+  while (!s.stop) {
+    // Which descriptors, and how long we may sleep: the next timer tick, stream maintenance, the
+    // recorder's flush, the status line, the kernel PPS fetch and the watchdog.
+    for (pollfd& p : fds) p = pollfd{-1, POLLIN, 0};
+    fds[kSignal].fd = s.signal_fd;
+    fds[kReceiver].fd = s.receiver ? s.receiver->poll_fd() : -1;
+    if (s.config.camera.kind == EdgeInputKind::kGpio) fds[kCamera].fd = s.camera_gpio.poll_fd();
+    if (s.config.pps.kind == EdgeInputKind::kGpio) fds[kPps].fd = s.pps_gpio.poll_fd();
+    for (std::size_t i = 0; i < s.fifo_count; ++i) {
+      fds[kFifo0 + i].fd = s.fifos[i].fifo.stream().poll_fd();
+    }
+    fds[kFeed].fd = s.feed.listen_fd();
+
+    const std::int64_t now = mono_now();
+    std::int64_t wake = s.next_tick_ns;
+    if (s.receiver && s.receiver->next_maintenance_ns() >= 0) {
+      wake = std::min(wake, s.receiver->next_maintenance_ns());
+    }
+    for (std::size_t i = 0; i < s.fifo_count; ++i) {
+      const std::int64_t m = s.fifos[i].fifo.stream().next_maintenance_ns();
+      if (m >= 0) wake = std::min(wake, m);
+    }
+    if (s.recording) wake = std::min(wake, now + s.config.recorder_flush_interval_ns);
+    wake = std::min(wake, s.next_status_ns);
+    if (s.config.pps.kind == EdgeInputKind::kKernelPps) wake = std::min(wake, s.next_kernel_pps_ns);
+    if (s.watchdog_period_ns > 0) wake = std::min(wake, s.next_watchdog_ns);
+    const std::int64_t wait_ns = std::max<std::int64_t>(0, wake - now);
+    timespec timeout{static_cast<time_t>(wait_ns / 1'000'000'000),
+                     static_cast<long>(wait_ns % 1'000'000'000)};
+    const int ready = ppoll(fds, kSlots, &timeout, nullptr);
+    if (ready < 0 && errno != EINTR) {
+      std::fprintf(stderr, "georefd: poll: %s\n", std::strerror(errno));
+      break;
+    }
+
+    // Time first, then the inputs (each read later than `turn`): the grid stays ordered.
+    const std::int64_t turn = mono_now();
+    s.advance_timer(turn);
+    if (fds[kSignal].revents != 0) s.handle_signals();
+    if (fds[kCamera].revents != 0) s.service_camera_gpio();
+    if (fds[kPps].revents != 0) s.service_pps_gpio();
+    for (std::size_t i = 0; i < s.fifo_count; ++i) {
+      if (fds[kFifo0 + i].revents != 0) s.service_fifo(s.fifos[i]);
+    }
+    if (s.config.pps.kind == EdgeInputKind::kKernelPps && turn >= s.next_kernel_pps_ns) {
+      s.service_pps_kernel();
+      s.next_kernel_pps_ns = turn + kKernelPpsServiceNs;
+    }
+    if (fds[kReceiver].revents != 0) s.service_receiver();
+    if (fds[kFeed].revents != 0) s.feed.accept_clients();
+
+    const std::int64_t after = mono_now();
+    if (s.receiver) s.receiver->maintain(after);
+    for (std::size_t i = 0; i < s.fifo_count; ++i) s.fifos[i].fifo.stream().maintain(after);
+    if (s.recording) s.recorder.maybe_flush(after);
+    if (after >= s.next_status_ns) {
+      if (!s.options.quiet) s.print_status();
+      s.next_status_ns = after + static_cast<std::int64_t>(s.config.status_interval_s * 1e9);
+    }
+    if (s.watchdog_period_ns > 0 && after >= s.next_watchdog_ns) {
+      sd_notify(0, "WATCHDOG=1");
+      s.next_watchdog_ns = after + static_cast<std::int64_t>(s.watchdog_period_ns);
+    }
+    if (s.input_ended && s.options.exit_on_input_end) s.stop = true;
+  }
+
+  // Drain: the timer up to now, a stop note (so that a replay runs the same ticks), then every
+  // event still waiting is resolved and written.
+  sd_notify(0, "STOPPING=1");
+  const std::int64_t end = mono_now();
+  s.advance_timer(end);
+  if (s.recording) s.recorder.append_note(end, kNoteStop, "georefd stop");
+  s.pipeline.finish();
+  s.print_status();
+  int code = 0;
+  if (s.recording) {
+    if (s.recorder.close(end) != rec::Status::kOk) {
+      std::fprintf(stderr, "georefd: %s: the recording's last chunk could not be written\n",
+                   s.recording_path.c_str());
+      code = 1;
+    }
+  }
+  s.eo_log.close();
+  s.feed.close();
+  return code;
+}
+
+std::size_t Daemon::format_status(char* out, std::size_t capacity) const {
+  return s_->status(out, capacity);
+}
+
+}  // namespace georef::firmware
