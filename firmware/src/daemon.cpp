@@ -5,6 +5,7 @@
 #include <signal.h>
 #include <sys/mman.h>
 #include <sys/signalfd.h>
+#include <sys/stat.h>
 #include <systemd/sd-daemon.h>
 #include <time.h>
 #include <unistd.h>
@@ -300,11 +301,15 @@ struct Daemon::State final : core::EoSink {
     const core::Georeferencer& g = pipeline.georeferencer();
     const core::ClockMapping clock = g.clock().map(mono_now());
     const auto& dc = pipeline.decoders().decoders();
+    // The decoder that found the stream (most frames): the others skip every byte by design.
     std::uint64_t frames = 0, crc = 0, skipped = 0;
     for (std::size_t i = 0; i < dc.size(); ++i) {
-      frames += dc.decoder(i).counters().frames_accepted;
-      crc += dc.decoder(i).counters().checksum_failures;
-      skipped += dc.decoder(i).counters().bytes_skipped;
+      const core::decode::DecoderCounters& k = dc.decoder(i).counters();
+      if (i == 0 || k.frames_accepted > frames) {
+        frames = k.frames_accepted;
+        crc = k.checksum_failures;
+        skipped = k.bytes_skipped;
+      }
     }
     const double up_s = 1e-9 * static_cast<double>(mono_now() - start_mono_ns);
     const double cpu_s = cpu_seconds() - start_cpu_s;
@@ -395,9 +400,15 @@ struct Daemon::State final : core::EoSink {
       FifoInput& in = fifos[fifo_count++];
       in.path = path;
       (camera ? in.camera : in.pps) = true;
-      if (!in.fifo.open(path)) {
-        error = path + ": " + in.fifo.stream().last_error();
+      // The daemon owns its input: a missing FIFO is created (private to the daemon's user and
+      // group); one that cannot be opened now is retried like a lost device.
+      struct stat st {};
+      if (::stat(path.c_str(), &st) != 0 && ::mkfifo(path.c_str(), 0660) != 0) {
+        error = path + ": cannot create the edge FIFO: " + std::strerror(errno);
         return false;
+      }
+      if (!in.fifo.open(path)) {
+        std::fprintf(stderr, "georefd: %s (retrying)\n", in.fifo.stream().last_error().c_str());
       }
       return true;
     };

@@ -23,10 +23,10 @@ class Reader {
  public:
   Reader(const toml::table& root, std::string file) : root_(root), file_(std::move(file)) {}
 
-  [[nodiscard]] std::string where(const toml::node& node) const {
-    const auto& src = node.source();
+  [[nodiscard]] std::string where(const toml::source_region& src) const {
     return file_ + ":" + std::to_string(src.begin.line) + ":" + std::to_string(src.begin.column);
   }
+  [[nodiscard]] std::string where(const toml::node& node) const { return where(node.source()); }
 
   [[noreturn]] void fail(const toml::node& node, const std::string& key,
                          const std::string& expected) const {
@@ -44,7 +44,7 @@ class Reader {
       bool known = false;
       for (auto a : allowed) known = known || key.str() == a;
       if (!known) {
-        throw Failure{where(node) + ": [" + std::string(key.str()) +
+        throw Failure{where(key.source()) + ": [" + std::string(key.str()) +
                       "]: unknown section; expected one of " + join(allowed)};
       }
       if (!node.is_table()) {
@@ -63,7 +63,7 @@ class Reader {
       bool known = false;
       for (auto a : allowed) known = known || key.str() == a;
       if (!known) {
-        throw Failure{where(value) + ": " + std::string(name) + "." + std::string(key.str()) +
+        throw Failure{where(key.source()) + ": " + std::string(name) + "." + std::string(key.str()) +
                       ": unknown key; expected one of " + join(allowed)};
       }
     }
