@@ -7,8 +7,8 @@ target_include_directories(georef_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(georef_sim PUBLIC georef_core)
 georef_warnings(georef_sim)
 
-# Small helpers of the command-line tools (CSV tables as FORMATS.md defines them).
-add_library(georef_tools_common STATIC common/csv_table.cpp common/capture_file.cpp)
+# Small helpers of the command-line tools (capture files; CSV tables are in georef_host_project).
+add_library(georef_tools_common STATIC common/capture_file.cpp)
 target_include_directories(georef_tools_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 georef_warnings(georef_tools_common)
 
@@ -19,13 +19,17 @@ georef_warnings(georef-make-sample)
 
 add_executable(georef-replay-sample sample/replay_sample.cpp)
 target_link_libraries(georef-replay-sample PRIVATE georef_core georef_eo_io georef_tools_common
-                                                   nlohmann_json::nlohmann_json)
+                                                   georef_host_project nlohmann_json::nlohmann_json)
 georef_warnings(georef-replay-sample)
 
 # The host command line (`georef decode ...`; more subcommands arrive with their issues).
 find_package(CLI11 REQUIRED)
-add_executable(georef georef/main.cpp georef/decode_command.cpp georef/replay_command.cpp)
+add_executable(georef georef/main.cpp georef/decode_command.cpp georef/replay_command.cpp
+                      georef/simulate_command.cpp)
 target_include_directories(georef PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(georef PRIVATE georef_core georef_recording_replay georef_eo_io georef_tools_common CLI11::CLI11
+target_link_libraries(georef PRIVATE georef_core georef_recording_replay georef_eo_io georef_daemon_config
+                                     georef_tools_common
+                                     georef_host_project CLI11::CLI11
                                      nlohmann_json::nlohmann_json)
 georef_warnings(georef)
+add_subdirectory(player)

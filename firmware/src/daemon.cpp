@@ -217,6 +217,7 @@ struct Daemon::State final : core::EoSink {
         bytes_read_ns = r.t_mono_ns;
         pipeline.on_bytes(r.t_mono_ns, buf, r.bytes);
         in_bytes = false;
+        if (r.bytes < sizeof buf) return;  // drained: poll says when there is more
         continue;
       }
       if (r.status == hal::ReadStatus::kEnd ||
@@ -554,7 +555,9 @@ int Daemon::run() {
     fds[kFeed].fd = s.feed.listen_fd();
 
     const std::int64_t now = mono_now();
-    std::int64_t wake = s.next_tick_ns;
+    // The timer's ticks run before every input anyway (advance_timer); waking up for one only
+    // matters while events wait for navigation that may never come.
+    std::int64_t wake = s.pipeline.georeferencer().pending() > 0 ? s.next_tick_ns : INT64_MAX;
     if (s.receiver && s.receiver->next_maintenance_ns() >= 0) {
       wake = std::min(wake, s.receiver->next_maintenance_ns());
     }
@@ -562,11 +565,13 @@ int Daemon::run() {
       const std::int64_t m = s.fifos[i].fifo.stream().next_maintenance_ns();
       if (m >= 0) wake = std::min(wake, m);
     }
-    if (s.recording) wake = std::min(wake, now + s.config.recorder_flush_interval_ns);
+    if (s.recording && s.recorder.buffered_records() > 0) {
+      wake = std::min(wake, now + s.config.recorder_flush_interval_ns);
+    }
     wake = std::min(wake, s.next_status_ns);
     if (s.config.pps.kind == EdgeInputKind::kKernelPps) wake = std::min(wake, s.next_kernel_pps_ns);
     if (s.watchdog_period_ns > 0) wake = std::min(wake, s.next_watchdog_ns);
-    const std::int64_t wait_ns = std::max<std::int64_t>(0, wake - now);
+    const std::int64_t wait_ns = std::clamp<std::int64_t>(wake - now, 0, 1'000'000'000);
     timespec timeout{static_cast<time_t>(wait_ns / 1'000'000'000),
                      static_cast<long>(wait_ns % 1'000'000'000)};
     const int ready = ppoll(fds, kSlots, &timeout, nullptr);

@@ -4,6 +4,7 @@
 
 #include "georef/decode_command.hpp"
 #include "georef/replay_command.hpp"
+#include "georef/simulate_command.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"georef: direct georeferencing for airborne cameras (host tools)", "georef"};
@@ -11,6 +12,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "georef 0.1.0");
   georef::tools::add_decode_command(app);
   georef::tools::add_replay_command(app);
+  georef::tools::add_simulate_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -12,15 +12,20 @@
 #include <nlohmann/json.hpp>
 
 #include "common/capture_file.hpp"
-#include "common/csv_table.hpp"
 #include "georef/core/gps_week.hpp"
 #include "georef/core/units.hpp"
+#include "georef/firmware/calibration_file.hpp"
+#include "georef/firmware/daemon_config.hpp"
 #include "georef/firmware/eo_csv.hpp"
+#include "georef/firmware/eo_jsonl.hpp"
 #include "georef/firmware/pipeline.hpp"
 #include "georef/firmware/recording_replay.hpp"
+#include "georef/host/project/csv_table.hpp"
 
 namespace georef::tools {
 namespace {
+
+using host::project::CsvTable;
 
 struct ReplayOptions {
   std::string capture;
@@ -46,10 +51,12 @@ struct Failure : std::runtime_error {
 // the final name).
 struct CsvSink : core::EoSink {
   std::FILE* file = nullptr;
+  bool json_lines = false;  // the recorded daemon wrote JSON lines: so does its replay
   std::uint64_t records = 0, posed = 0, flagged = 0;
   void on_eo(const core::EoRecord& r) override {
-    char row[1024];
-    const std::size_t n = firmware::format_eo_csv_row(r, row, sizeof row);
+    char row[4096];
+    const std::size_t n = json_lines ? firmware::format_eo_json_line(r, row, sizeof row)
+                                     : firmware::format_eo_csv_row(r, row, sizeof row);
     std::fwrite(row, 1, n, file);
     std::fputc('\n', file);
     ++records;
@@ -59,27 +66,58 @@ struct CsvSink : core::EoSink {
 };
 
 void read_calibration(const std::string& path, core::CameraMount& mount) {
-  std::ifstream in(path);
-  if (!in) throw Failure(path + ": cannot open for reading");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw Failure(path + ": " + e.what());
+  const firmware::CalibrationResult cal = firmware::read_calibration_file(path);
+  if (!cal.mount) throw Failure(cal.error);
+  mount = *cal.mount;
+}
+
+// The configuration georefd recorded at its start (and the calibration file beside it): a replay
+// without --origin runs with exactly what the daemon ran with.
+struct RecordedSetup {
+  std::string config_name, config_text;
+  std::string calibration_name, calibration_text;
+};
+
+firmware::CalibrationText recorded_calibration(const std::string& path, void* context) {
+  const auto& setup = *static_cast<const RecordedSetup*>(context);
+  firmware::CalibrationText out;
+  if (setup.calibration_text.empty()) {
+    out.error = path + ": not in the recording (the daemon recorded no calibration file)";
+    return out;
   }
-  auto triple = [&](const char* key) {
-    if (!j.contains(key) || !j[key].is_array() || j[key].size() != 3 || !j[key][0].is_number() ||
-        !j[key][1].is_number() || !j[key][2].is_number()) {
-      throw Failure(path + ": '" + key + "' must be an array of 3 numbers");
+  out.ok = true;
+  out.text = setup.calibration_text;
+  return out;
+}
+
+bool recorded_daemon_config(const std::string& path, firmware::DaemonConfig& out) {
+  firmware::rec::RecordingReader reader;
+  std::string error;
+  if (!reader.open(path, &error)) throw Failure(path + ": " + error);
+  RecordedSetup setup;
+  firmware::rec::Record record;
+  // The blobs come first; stop at the first input record.
+  while (reader.next(record)) {
+    if (record.kind == firmware::rec::RecordKind::kBlob) {
+      if (record.channel == static_cast<std::uint16_t>(firmware::rec::BlobKind::kConfig) &&
+          setup.config_text.empty()) {
+        setup.config_name = record.name;
+        setup.config_text = record.text;
+      } else if (record.channel ==
+                 static_cast<std::uint16_t>(firmware::rec::BlobKind::kCalibration)) {
+        setup.calibration_name = record.name;
+        setup.calibration_text = record.text;
+      }
+    } else if (record.kind != firmware::rec::RecordKind::kNote) {
+      break;
     }
-    return std::array<double, 3>{j[key][0].get<double>(), j[key][1].get<double>(),
-                                 j[key][2].get<double>()};
-  };
-  const auto opk = triple("boresight_opk_deg");
-  const auto lever = triple("lever_arm_m");
-  mount.boresight = core::OmegaPhiKappa{core::deg_to_rad(opk[0]), core::deg_to_rad(opk[1]),
-                                        core::deg_to_rad(opk[2])};
-  mount.lever_b = Eigen::Vector3d(lever[0], lever[1], lever[2]);
+  }
+  if (setup.config_text.empty()) return false;
+  const firmware::ConfigResult parsed = firmware::parse_daemon_config(
+      setup.config_text, path + ": recorded " + setup.config_name, &recorded_calibration, &setup);
+  if (!parsed.config) throw Failure(parsed.error);
+  out = *parsed.config;
+  return true;
 }
 
 std::vector<core::GpsTime> read_events(const std::string& path) {
@@ -131,13 +169,25 @@ bool is_recording(const std::string& path) {
 
 int run_replay(const ReplayOptions& o) {
   firmware::PipelineConfig config;
+  const bool recording = is_recording(o.capture);
+  firmware::DaemonConfig recorded;
+  const bool use_recorded =
+      recording && o.origin.empty() && recorded_daemon_config(o.capture, recorded);
+  if (!use_recorded && o.origin.empty()) {
+    throw Failure("--origin LAT,LON is needed (" +
+                  std::string(recording ? "the recording holds no georefd configuration"
+                                        : "a capture holds no configuration") +
+                  ")");
+  }
   if (!core::decode::parse_protocol_selection(o.protocol, config.protocol)) {
     throw Failure("--protocol '" + o.protocol + "': expected one of " +
                   core::decode::protocol_selection_names());
   }
-  if (o.origin.size() != 2) throw Failure("--origin: expected LAT,LON in degrees");
-  config.georeferencer.origin_lat_rad = core::deg_to_rad(o.origin[0]);
-  config.georeferencer.origin_lon_rad = core::deg_to_rad(o.origin[1]);
+  if (!use_recorded) {
+    if (o.origin.size() != 2) throw Failure("--origin: expected LAT,LON in degrees");
+    config.georeferencer.origin_lat_rad = core::deg_to_rad(o.origin[0]);
+    config.georeferencer.origin_lon_rad = core::deg_to_rad(o.origin[1]);
+  }
   config.georeferencer.camera_delay_ns = std::llround(o.camera_delay_ms * 1e6);
   config.georeferencer.exposure_ns = std::llround(o.exposure_ms * 1e6);
   config.georeferencer.grid_enabled = o.grid;
@@ -147,15 +197,21 @@ int run_replay(const ReplayOptions& o) {
   if (!o.calibration.empty()) read_calibration(o.calibration, config.georeferencer.mount);
   const std::vector<core::GpsTime> events =
       o.events.empty() ? std::vector<core::GpsTime>{} : read_events(o.events);
-  const bool recording = is_recording(o.capture);
   config.events_from_marks = recording ? o.marks_only : events.empty();
+  firmware::RecordedLines lines;
+  if (use_recorded) {
+    config = recorded.pipeline;
+    lines.timer_period_ns = recorded.timer_period_ns;
+  }
+  const bool json_lines = use_recorded && recorded.eo_format == firmware::EoFormat::kJsonLines;
 
   const std::filesystem::path out = o.out;
   const std::filesystem::path tmp = out.string() + ".tmp";
   CsvSink sink;
   sink.file = std::fopen(tmp.c_str(), "wb");
   if (sink.file == nullptr) throw Failure(tmp.string() + ": cannot open for writing");
-  std::fprintf(sink.file, "%s\n", firmware::eo_csv_header());
+  sink.json_lines = json_lines;
+  if (!json_lines) std::fprintf(sink.file, "%s\n", firmware::eo_csv_header());
 
   auto pipeline = std::make_unique<firmware::Pipeline>();
   if (const core::ConfigCheck c = pipeline->configure(config, sink); !c.ok()) {
@@ -172,7 +228,7 @@ int run_replay(const ReplayOptions& o) {
       std::filesystem::remove(tmp);
       throw Failure(o.capture + ": " + error);
     }
-    firmware::replay_recording(reader, *pipeline, firmware::RecordedLines{});
+    firmware::replay_recording(reader, *pipeline, lines);
     return finish_replay(o, sink, tmp, out, *pipeline);
   }
   const Capture capture = read_capture(o.capture, static_cast<std::uint16_t>(o.port));
@@ -212,8 +268,9 @@ void add_replay_command(CLI::App& app) {
   cmd->add_option("capture", options->capture, "capture file")
       ->required()
       ->check(CLI::ExistingFile);
-  cmd->add_option("--origin", options->origin, "local frame origin LAT,LON (deg)")
-      ->required()
+  cmd->add_option("--origin", options->origin,
+                  "local frame origin LAT,LON (deg); a georefd recording without it is replayed "
+                  "with the configuration and calibration it recorded")
       ->delimiter(',')
       ->expected(2);
   cmd->add_option("--calibration", options->calibration,

@@ -16,17 +16,17 @@
 
 #include <nlohmann/json.hpp>
 
-#include "common/csv_table.hpp"
 #include "georef/core/georeferencer.hpp"
 #include "georef/core/gps_week.hpp"
 #include "georef/core/units.hpp"
 #include "georef/firmware/eo_csv.hpp"
+#include "georef/host/project/csv_table.hpp"
 
 namespace {
 
 using namespace georef;
 using core::GpsTime;
-using tools::CsvTable;
+using host::project::CsvTable;
 
 struct Failure : std::runtime_error {
   using std::runtime_error::runtime_error;

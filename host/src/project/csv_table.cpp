@@ -1,11 +1,11 @@
-#include "common/csv_table.hpp"
+#include "georef/host/project/csv_table.hpp"
 
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 
-namespace georef::tools {
+namespace georef::host::project {
 namespace {
 
 std::vector<std::string> split(const std::string& line) {
@@ -43,7 +43,16 @@ CsvTable CsvTable::read(const std::string& path) {
     if (first == std::string::npos || line[first] == '#') continue;
     std::vector<std::string> fields = split(line);
     if (table.header_.empty()) {
+      for (std::size_t i = 0; i < fields.size(); ++i) {
+        for (std::size_t k = 0; k < i; ++k) {
+          if (!fields[i].empty() && fields[i] == fields[k]) {
+            throw CsvError(path + ":" + std::to_string(line_number) + ": column '" + fields[i] +
+                           "' appears twice in the header");
+          }
+        }
+      }
       table.header_ = std::move(fields);
+      table.header_line_ = line_number;
       continue;
     }
     if (fields.size() != table.header_.size()) {
@@ -65,11 +74,19 @@ bool CsvTable::has_column(const std::string& name) const {
   return false;
 }
 
+std::size_t CsvTable::find_column(const std::string& name) const {
+  for (std::size_t i = 0; i < header_.size(); ++i) {
+    if (header_[i] == name) return i;
+  }
+  return npos;
+}
+
 std::size_t CsvTable::column(const std::string& name) const {
   for (std::size_t i = 0; i < header_.size(); ++i) {
     if (header_[i] == name) return i;
   }
-  throw CsvError(path_ + ": missing required column '" + name + "'");
+  throw CsvError(path_ + ":" + std::to_string(header_line_) + ": missing required column '" + name +
+                 "'");
 }
 
 const std::string& CsvTable::text(std::size_t row, std::size_t col) const {
@@ -102,4 +119,4 @@ long long CsvTable::integer(std::size_t row, std::size_t col) const {
   return value;
 }
 
-}  // namespace georef::tools
+}  // namespace georef::host::project

@@ -1,0 +1,13 @@
+# georef_host_project: the calibration project folder (docs/project-folder.md): CSV tables, reading
+# and validating camera.json / nav.csv / image_points.csv / ground_points.csv, selections of the
+# block, atomic writers of the results (calibration.json, eo.csv, checkpoints.csv, summary.json)
+# and the calibration-flight simulator (`georef simulate`).
+find_package(nlohmann_json 3 REQUIRED)
+add_library(georef_host_project STATIC
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/project/csv_table.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/project/atomic_write.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/project/project.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/project/results.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/project/simulate.cpp)
+target_link_libraries(georef_host_project PUBLIC georef_host_model nlohmann_json::nlohmann_json)
+georef_warnings(georef_host_project)

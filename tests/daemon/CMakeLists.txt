@@ -1,0 +1,34 @@
+# georefd: its configuration, outputs and the real binary end to end (added by tests/CMakeLists.txt).
+find_package(GTest REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+include(GoogleTest)
+
+file(GLOB GEOREF_DAEMON_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(source IN LISTS GEOREF_DAEMON_TESTS)
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE georef_daemon georef_sim nlohmann_json::nlohmann_json GTest::gtest
+                                          GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+  target_compile_definitions(${name} PRIVATE
+    GEOREF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    GEOREF_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    GEOREFD_PATH="$<TARGET_FILE:georefd>"
+    GEOREF_SIMSTREAM_PATH="$<TARGET_FILE:georef-simstream>"
+    GEOREF_PLAY_PATH="$<TARGET_FILE:georef-play>"
+    GEOREF_CLI_PATH="$<TARGET_FILE:georef>"
+    GEOREFD_ALLOC_COUNT_PATH="$<TARGET_FILE:georefd-alloc-count>")
+  # The binaries these tests run.
+  add_dependencies(${name} georefd georefd-alloc-count georef-simstream georef-play georef)
+  georef_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS daemon)
+endforeach()
+
+# georefd with every heap allocation counted (the steady state must have none). Not under ASan,
+# which owns malloc (operator new is still counted there).
+add_executable(georefd-alloc-count ${PROJECT_SOURCE_DIR}/firmware/daemon/main.cpp
+                                   alloc_count_shim.cpp ${CMAKE_CURRENT_SOURCE_DIR}/../alloc/count_allocations.cpp)
+target_include_directories(georefd-alloc-count PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(georefd-alloc-count PRIVATE georef_daemon CLI11::CLI11)
+georef_warnings(georefd-alloc-count)
