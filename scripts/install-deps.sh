@@ -9,7 +9,7 @@ packages=(
   libeigen3-dev libgeographiclib-dev geographiclib-tools
   libgtest-dev libgmock-dev libbenchmark-dev nlohmann-json3-dev
   libcli11-dev libserialport-dev libgpiod-dev pps-tools socat
-  libtomlplusplus-dev libsystemd-dev
+  libtomlplusplus-dev libsystemd-dev libsuitesparse-dev libceres-dev valgrind
 )
 
 missing=()
@@ -21,15 +21,19 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages present"
-  exit 0
+else
+  as_root=()
+  if [ "$(id -u)" -ne 0 ]; then
+    command -v sudo >/dev/null || { echo "install-deps: need root (or sudo) to install: ${missing[*]}" >&2; exit 1; }
+    as_root=(sudo)
+  fi
+  echo "install-deps: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  "${as_root[@]}" apt-get update -qq
+  "${as_root[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
-
-as_root=()
-if [ "$(id -u)" -ne 0 ]; then
-  command -v sudo >/dev/null || { echo "install-deps: need root (or sudo) to install: ${missing[*]}" >&2; exit 1; }
-  as_root=(sudo)
+# The arm64 HIL test's toolchain, emulator and arm64 packages (scripts/hil.sh skips without them).
+if [ "${GEOREF_SKIP_HIL:-0}" != 1 ]; then
+  "$(dirname "$0")/install-hil-deps.sh" ||
+    echo "install-deps: HIL dependencies unavailable (scripts/hil.sh will skip)" >&2
 fi
-echo "install-deps: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-"${as_root[@]}" apt-get update -qq
-"${as_root[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"

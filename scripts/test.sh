@@ -15,6 +15,12 @@ for preset in "${presets[@]}"; do
   cmake --build --preset "${preset}" -j "${jobs}"
   ctest --preset "${preset}" -j "${jobs}"
 done
+# The arm64 hardware-in-the-loop test under qemu (docs/hil.md); exit 77 = skipped (loudly).
+if [ "${GEOREF_SKIP_HIL:-0}" != 1 ] && [ $# -eq 0 ]; then
+  rc=0
+  GEOREF_HIL_HOST_BUILD=build/debug scripts/hil.sh || rc=$?
+  [ "$rc" = 0 ] || [ "$rc" = 77 ] || exit "$rc"
+fi
 # The decoders' fuzz targets, briefly (scripts/fuzz.sh SECONDS for longer campaigns).
 if [ "${GEOREF_SKIP_FUZZ:-0}" != 1 ] && [ $# -eq 0 ]; then
   scripts/fuzz.sh "${GEOREF_FUZZ_SECONDS:-15}"

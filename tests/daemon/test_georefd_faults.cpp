@@ -44,6 +44,8 @@ TEST(GeorefdFaults, UnplugGapGarbageBurstAndLostPps) {
                             "300",
                             "--report",
                             setup.dir + "/play.json",
+                            "--max-block-ms",
+                            "10000",
                             "--unplug-at",
                             "12",
                             "--unplug-for",

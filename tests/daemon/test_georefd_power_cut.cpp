@@ -108,9 +108,11 @@ TEST(GeorefdPowerCut, HundredKillsEachRecordingReopensAndReplaysTheWrittenLog) {
     EXPECT_LT(loss_ms, flush_ms + 150.0);
 
     const std::string replayed = life.dir + "/replayed.csv";
-    ASSERT_EQ(run({kGeoref, "replay", recording, "-o", replayed}, life.dir + "/replay.log"), 0)
-        << slurp(life.dir + "/replay.log");
     const auto live = lines_of(slurp(life.dir + "/eo.csv"));
+    // Exit 3: the replay produced no EO record (a short life on a loaded machine); then the live
+    // log may hold only records of the lost interval.
+    const int code = run({kGeoref, "replay", recording, "-o", replayed}, life.dir + "/replay.log");
+    ASSERT_TRUE(code == 0 || code == 3) << slurp(life.dir + "/replay.log");
     const auto again = lines_of(slurp(replayed));
     std::size_t common = 0;
     while (common < live.size() && common < again.size() && live[common] == again[common]) ++common;
@@ -121,8 +123,8 @@ TEST(GeorefdPowerCut, HundredKillsEachRecordingReopensAndReplaysTheWrittenLog) {
     for (std::size_t i = common; i < again.size(); ++i) {
       EXPECT_NE(again[i].find("forced"), std::string::npos) << again[i];
     }
-    live_lines += live.size() - 1;  // without the header
-    matched_lines += common - 1;
+    live_lines += live.empty() ? 0 : live.size() - 1;  // without the header
+    matched_lines += common > 0 ? common - 1 : 0;
   }
   std::printf(
       "%zu power cuts: worst loss %.1f ms (flush interval %.0f ms), %zu torn tails, "

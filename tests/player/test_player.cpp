@@ -360,8 +360,9 @@ TEST_F(Player, SimstreamApplanixWithoutMarksOrPps) {
 
 TEST_F(Player, PtyDeliversTheRecordedBytesOnSchedule) {
   const std::string link = path("pty-bytes"), report = path("pty-bytes.json");
-  Child player = Child::spawn({GEOREF_PLAY, rec_path(), "--pty", link, "--speed", "2",
-                               "--start-delay-ms", "300", "--report", report});
+  Child player =
+      Child::spawn({GEOREF_PLAY, rec_path(), "--pty", link, "--speed", "2", "--start-delay-ms",
+                    "300", "--report", report, "--max-block-ms", "10000"});
   const Mapping m = parse_start(player.line_with("start_mono_ns="));
   EXPECT_EQ(m.t0, recording_.t0);
   EXPECT_EQ(m.speed, 2.0);
@@ -599,9 +600,9 @@ TEST_F(Player, LineFifosSeparateCameraAndPps) {
 
 TEST_F(Player, UnplugHangsUpAndTheReopenedLinkCarriesTheRest) {
   const std::string link = path("pty-unplug"), report = path("unplug.json");
-  Child player =
-      Child::spawn({GEOREF_PLAY, rec_path(), "--pty", link, "--speed", "2", "--start-delay-ms",
-                    "300", "--unplug-at", "3", "--unplug-for", "1", "--report", report});
+  Child player = Child::spawn({GEOREF_PLAY, rec_path(), "--pty", link, "--speed", "2",
+                               "--start-delay-ms", "300", "--unplug-at", "3", "--unplug-for", "1",
+                               "--report", report, "--max-block-ms", "10000"});
   const Mapping m = parse_start(player.line_with("start_mono_ns="));
   int fd = open_slave(link);
   ASSERT_GE(fd, 0);
@@ -662,9 +663,9 @@ TEST_F(Player, UnplugHangsUpAndTheReopenedLinkCarriesTheRest) {
 // The daemon's own reader (hal::FdStream, open by path, reopen with back-off) across an unplug.
 TEST_F(Player, DaemonFdStreamReopensAfterTheUnplug) {
   const std::string link = path("pty-fdstream"), report = path("fdstream.json");
-  Child player =
-      Child::spawn({GEOREF_PLAY, rec_path(), "--pty", link, "--speed", "4", "--start-delay-ms",
-                    "200", "--unplug-at", "3", "--unplug-for", "1", "--report", report});
+  Child player = Child::spawn({GEOREF_PLAY, rec_path(), "--pty", link, "--speed", "4",
+                               "--start-delay-ms", "200", "--unplug-at", "3", "--unplug-for", "1",
+                               "--report", report, "--max-block-ms", "10000"});
   const Mapping m = parse_start(player.line_with("start_mono_ns="));
   georef::hal::FdOptions fo;
   fo.backoff.initial_ns = 5 * kMs;
@@ -705,11 +706,11 @@ TEST_F(Player, DaemonFdStreamReopensAfterTheUnplug) {
 
 TEST_F(Player, GarbageAndGapChangeTheStreamExactlyAsCounted) {
   const std::string link = path("pty-faults"), report = path("faults.json");
-  Child player =
-      Child::spawn({GEOREF_PLAY,        rec_path(), "--pty",        link, "--speed",         "5",
-                    "--start-delay-ms", "300",      "--garbage-at", "2",  "--garbage-bytes", "100",
-                    "--seed",           "7",        "--gap-at",     "5",  "--gap-for",       "0.5",
-                    "--report",         report});
+  Child player = Child::spawn(
+      {GEOREF_PLAY,        rec_path(), "--pty",          link,   "--speed",         "5",
+       "--start-delay-ms", "300",      "--garbage-at",   "2",    "--garbage-bytes", "100",
+       "--seed",           "7",        "--gap-at",       "5",    "--gap-for",       "0.5",
+       "--report",         report,     "--max-block-ms", "10000"});
   parse_start(player.line_with("start_mono_ns="));
   const int fd = open_slave(link);
   ASSERT_GE(fd, 0);

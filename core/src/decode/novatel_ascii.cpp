@@ -177,7 +177,11 @@ NovatelDecoderBase::ScanResult NovatelAsciiDecoder::scan(const std::uint8_t* p, 
     }
     if (p[0] == '\n') return {Scan::kTrailer, 1};
   }
-  if (p[0] != '#' && p[0] != '%') return {Scan::kNotStart, 0};
+  if (p[0] != '#' && p[0] != '%') {
+    std::size_t run = 1;  // up to the next possible start
+    while (run < n && p[run] != '#' && p[run] != '%') ++run;
+    return {Scan::kNotStart, run};
+  }
   // Find the '*': every character before it must be printable.
   std::size_t star = 0;
   for (std::size_t i = checked_ > 0 ? checked_ : 1; i < n; ++i) {

@@ -105,7 +105,11 @@ novatel::InsPvax read_pvax(const std::uint8_t* b) {
 }  // namespace
 
 NovatelDecoderBase::ScanResult NovatelBinaryDecoder::scan(const std::uint8_t* p, std::size_t n) {
-  if (p[0] != kSync1) return {Scan::kNotStart, 0};
+  if (p[0] != kSync1) {
+    std::size_t run = 1;  // up to the next possible sync byte
+    while (run < n && p[run] != kSync1) ++run;
+    return {Scan::kNotStart, run};
+  }
   if (n < 2) return {};
   if (p[1] != kSync2) return {Scan::kNotStart, 0};
   if (n < 3) return {};

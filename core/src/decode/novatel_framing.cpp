@@ -83,6 +83,8 @@ void NovatelDecoderBase::process(RecordSink& sink) {
       case Scan::kNeedMore:
         return;
       case Scan::kNotStart:
+        skip(r.length > 1 ? r.length : 1);
+        break;
       case Scan::kBroken:
         skip_one();
         break;
@@ -116,6 +118,13 @@ void NovatelDecoderBase::process(RecordSink& sink) {
       }
     }
   }
+}
+
+void NovatelDecoderBase::skip(std::size_t count) {
+  if (!skipping_) ++counters_.resyncs;
+  skipping_ = true;
+  counters_.bytes_skipped += count;
+  consume(count);
 }
 
 void NovatelDecoderBase::skip_one() {

@@ -123,7 +123,9 @@ class NovatelDecoderBase : public Decoder {
   };
 
   /// Judges the candidate at `p[0]` (`n` >= 1 bytes buffered). Called once per new byte, and
-  /// again whenever the buffer start moves (after restart()).
+  /// again whenever the buffer start moves (after restart()). A kNotStart result may give in
+  /// `length` how many bytes from p[0] certainly start no frame (0 counts as 1), so that a stream
+  /// of another protocol is skipped a run at a time instead of a byte at a time.
   virtual ScanResult scan(const std::uint8_t* p, std::size_t n) = 0;
   /// Parses a frame whose CRC passed.
   virtual Parse parse(const std::uint8_t* frame, std::size_t n, ParsedLog& out) = 0;
@@ -135,6 +137,7 @@ class NovatelDecoderBase : public Decoder {
  private:
   void process(RecordSink& sink);
   void skip_one();
+  void skip(std::size_t count);
   void consume(std::size_t count);
   /// Builds and emits the records of a parsed log; false if a value was impossible.
   bool emit(const ParsedLog& log, RecordSink& sink);
