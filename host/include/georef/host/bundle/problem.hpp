@@ -1,0 +1,129 @@
+// The bundle block adjustment problem: what is observed and what is unknown.
+//
+// Unknowns: the pose of every image (6 each, see pose.hpp for the increment and its order) and the
+// coordinates p_L (m, local tangent frame L: x east, y north, z up) of every point. Images and
+// points are identified by string names (used in every message) mapped to dense indices in the
+// order they are added / first mentioned.
+//
+// Observations (each kind has its own residual, see src/bundle/residuals.hpp):
+//  - image observation: photo coordinates (x_mm, y_mm; origin at the fiducial centre, x right,
+//    y up) of a point in an image, with an isotropic sigma in um;
+//  - control point: a weighted pseudo-observation of a point's coordinates in L (3x3 covariance,
+//    or sigma east/north and up; an infinite sigma leaves that axis free);
+//  - pose prior: a pseudo-observation of an image's p_c_L and R_L_c with a 6x6 covariance in the
+//    increment order (pose.hpp): the observed attitude R_obs is related to the true one by
+//    R_L_c = R_obs * exp([e_theta_c]x).
+// Points that are not control points are tie points.
+//
+// Every add_* function validates its arguments and throws InputError with one line naming the
+// image/point on bad input; a Problem that exists is well-formed (rank and datum are checked
+// later, by diagnose() in diagnostics.hpp).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+#include "georef/host/bundle/errors.hpp"
+#include "georef/host/bundle/pose.hpp"
+#include "georef/host/camera_model.hpp"
+
+namespace georef::host::bundle {
+
+struct ImageObservation {
+  std::uint32_t image = 0;
+  std::uint32_t point = 0;
+  Eigen::Vector2d xy_mm = Eigen::Vector2d::Zero();
+  double sigma_mm = 0.0;  ///< isotropic, > 0
+};
+
+struct ControlObservation {
+  std::uint32_t point = 0;
+  Eigen::Vector3d p_L = Eigen::Vector3d::Zero();
+  /// Whitening matrix: sqrt_weight^T * sqrt_weight = covariance^-1 (rows of free axes are zero).
+  Eigen::Matrix3d sqrt_weight = Eigen::Matrix3d::Zero();
+  int rank = 0;             ///< number of constrained directions (1..3)
+  bool horizontal = false;  ///< constrains east and north
+  bool vertical = false;    ///< constrains up
+};
+
+struct PosePriorObservation {
+  std::uint32_t image = 0;
+  Pose observed;
+  Matrix6d sqrt_weight = Matrix6d::Zero();  ///< sqrt_weight^T sqrt_weight = covariance^-1
+};
+
+class Problem {
+ public:
+  /// io must have focal_mm > 0 and finite values (InputError otherwise).
+  explicit Problem(const InteriorOrientation& io);
+
+  /// A new image with its initial pose (from navigation). Returns its index.
+  std::uint32_t add_image(std::string_view name, const Pose& initial);
+
+  /// Photo coordinates of `point` in `image` (the image must exist; the point is created on first
+  /// mention). One observation per (image, point).
+  void add_image_observation(std::string_view image, std::string_view point, double x_mm,
+                             double y_mm, double sigma_um);
+
+  /// The point is a control point observed at p_L with covariance cov_L_m2 (positive definite).
+  void add_control_point(std::string_view point, const Eigen::Vector3d& p_L,
+                         const Eigen::Matrix3d& cov_L_m2);
+  /// Same with independent sigmas; +infinity leaves the axes free (height-only or plan-only
+  /// control). At least one must be finite, all > 0.
+  void add_control_point(std::string_view point, const Eigen::Vector3d& p_L, double sigma_en_m,
+                         double sigma_u_m);
+
+  /// A pseudo-observation of the pose of `image`; cov_pose in the increment order of pose.hpp
+  /// ([m, m, m, rad, rad, rad]), positive definite.
+  void add_pose_prior(std::string_view image, const Pose& observed, const Matrix6d& cov_pose);
+
+  /// Optional initial coordinates of a point (otherwise solve() intersects them from the initial
+  /// poses, or takes the control coordinates).
+  void set_point_initial(std::string_view point, const Eigen::Vector3d& p_L);
+
+  [[nodiscard]] const InteriorOrientation& interior() const { return io_; }
+  [[nodiscard]] std::size_t image_count() const { return image_names_.size(); }
+  [[nodiscard]] std::size_t point_count() const { return point_names_.size(); }
+  [[nodiscard]] const std::string& image_name(std::uint32_t i) const { return image_names_[i]; }
+  [[nodiscard]] const std::string& point_name(std::uint32_t j) const { return point_names_[j]; }
+  [[nodiscard]] std::optional<std::uint32_t> image_index(std::string_view name) const;
+  [[nodiscard]] std::optional<std::uint32_t> point_index(std::string_view name) const;
+  [[nodiscard]] const Pose& initial_pose(std::uint32_t i) const { return initial_poses_[i]; }
+  [[nodiscard]] const std::optional<Eigen::Vector3d>& point_initial(std::uint32_t j) const {
+    return point_initial_[j];
+  }
+
+  [[nodiscard]] const std::vector<ImageObservation>& image_observations() const {
+    return observations_;
+  }
+  [[nodiscard]] const std::vector<ControlObservation>& control_points() const { return controls_; }
+  [[nodiscard]] const std::vector<PosePriorObservation>& pose_priors() const {
+    return pose_priors_;
+  }
+
+ private:
+  std::uint32_t point_for(std::string_view name);
+  std::uint32_t existing_image(std::string_view name, const char* what) const;
+
+  InteriorOrientation io_;
+  std::vector<std::string> image_names_;
+  std::vector<std::string> point_names_;
+  std::unordered_map<std::string, std::uint32_t> image_by_name_;
+  std::unordered_map<std::string, std::uint32_t> point_by_name_;
+  std::vector<Pose> initial_poses_;
+  std::vector<std::optional<Eigen::Vector3d>> point_initial_;
+  std::vector<ImageObservation> observations_;
+  std::vector<ControlObservation> controls_;
+  std::vector<PosePriorObservation> pose_priors_;
+  std::vector<std::int32_t> control_of_point_;  ///< index into controls_ or -1
+  std::vector<std::int32_t> prior_of_image_;    ///< index into pose_priors_ or -1
+  // (image, point) pairs already observed, to reject duplicates.
+  std::unordered_map<std::uint64_t, std::uint32_t> observed_pairs_;
+};
+
+}  // namespace georef::host::bundle

@@ -1,0 +1,114 @@
+// Bundle block adjustment (aerial triangulation): Gauss-Newton with a Levenberg-Marquardt
+// fallback on the collinearity equations, points eliminated (Schur complement) and the reduced
+// camera system solved by a supernodal sparse Cholesky (CHOLMOD); covariances of every EO and
+// point by selected inversion of that factor. See docs/adjustment.md.
+//
+// Units and frames: positions in m in the local tangent frame L (x east, y north, z up); EO
+// covariances 6x6 in the increment order of pose.hpp [dp_c_L E, N, U (m), dtheta_c x, y, z (rad),
+// right-multiplied: R_L_c <- R_L_c exp([dtheta_c]x)]; image residuals in mm.
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "georef/host/bundle/diagnostics.hpp"
+#include "georef/host/bundle/pose.hpp"
+#include "georef/host/bundle/problem.hpp"
+
+namespace georef::host::bundle {
+
+/// One line of progress, handed to Options::on_iteration after every step tried.
+struct IterationInfo {
+  int iteration = 0;                   ///< 1-based
+  double cost = 0.0;                   ///< v^T P v after the step (before it, if rejected)
+  double cost_change_rel = 0.0;        ///< (cost_before - cost_after) / cost_before
+  double max_position_update_m = 0.0;  ///< over images and points
+  double max_angle_update_rad = 0.0;
+  double lambda = 0.0;  ///< Marquardt damping used (0 = Gauss-Newton)
+  bool accepted = true;
+  double seconds = 0.0;            ///< wall time of this iteration
+  double seconds_schur = 0.0;      ///< of which: linearising and eliminating the points
+  double seconds_factorize = 0.0;  ///< of which: the sparse Cholesky of the reduced system
+};
+
+struct Options {
+  // Stopping rule: converged after an accepted step whose largest update is below both
+  // position_tol_m (any image or point coordinate) and angle_tol_rad, and whose cost decrease is
+  // below cost_rel_tol * cost (+ 1e-12 per observation, for exact data).
+  int max_iterations = 50;
+  double cost_rel_tol = 1e-8;
+  double position_tol_m = 1e-4;  ///< 0.1 mm: 100x below any sigma of an aerial block
+  double angle_tol_rad = 1e-7;   ///< 0.006 mgon (0.24 mm at 2400 m)
+  /// A step that raises the cost is retried with Marquardt damping (the diagonals of the point
+  /// blocks and of the reduced camera matrix times 1 + lambda), lambda starting here and growing
+  /// x10 (up to 1e8, then kNoProgress); accepted steps shrink it x10 back to 0 (Gauss-Newton).
+  double initial_lambda = 1e-4;
+  bool compute_covariance = true;        ///< EO 6x6 of every image
+  bool compute_point_covariance = true;  ///< 3x3 of every point (needs compute_covariance)
+  /// Initial point coordinates: rays whose largest angle is below this are not intersected.
+  double min_intersection_angle_deg = 1.0;
+  std::function<void(const IterationInfo&)> on_iteration;
+};
+
+enum class Termination {
+  kConverged,
+  kMaxIterations,
+  kNoProgress,     ///< no step lowers the cost any more (damping exhausted); results still filled
+  kRankDeficient,  ///< diagnose() found structural defects: see diagnostics
+  kNotPositiveDefinite,  ///< a pivot vanished during the solve: see diagnostics (names it)
+  kInitialValues,        ///< a point has no initial value: see diagnostics
+};
+
+const char* to_string(Termination termination);
+
+struct Solution {
+  Termination termination = Termination::kRankDeficient;
+  std::string message;  ///< one line: why it stopped
+  std::vector<Diagnostic> diagnostics;
+  int iterations = 0;
+
+  // Estimates (the initial values when the solve did not run), indexed as in the Problem.
+  std::vector<Pose> poses;
+  std::vector<Eigen::Vector3d> points_L;
+
+  // Statistics. cost = v^T P v (sum of squared residuals over their sigmas).
+  double cost = 0.0;
+  /// Scalar equations: 2 per image observation, the control ranks, 6 per pose prior.
+  long n_observations = 0;
+  long n_unknowns = 0;  ///< 6 per image + 3 per point
+  long redundancy = 0;  ///< n_observations - n_unknowns
+  double sigma0 = 0.0;  ///< a posteriori / a priori (unitless, expected 1): sqrt(cost / r)
+  /// sigma0 in um: sigma0 times the a priori image sigma (their RMS when they differ).
+  double sigma0_um = 0.0;
+
+  // A posteriori covariances (scaled by sigma0^2; by 1 when redundancy is 0), empty when not
+  // computed. cov_pose[i] in the increment order of pose.hpp; cov_point_L_m2[j] in L.
+  std::vector<Matrix6d> cov_pose;
+  std::vector<Eigen::Matrix3d> cov_point_L_m2;
+
+  // Residuals v = computed - observed, per observation in the Problem's order.
+  std::vector<Eigen::Vector2d> image_residuals_mm;
+  std::vector<Eigen::Vector3d> control_residuals_m;  ///< p_L estimated - observed
+  std::vector<Vector6d> pose_prior_residuals;        ///< pose_difference(observed, estimated)
+
+  // Redundancy numbers (diagonal of Q_vv P, in [0, 1], summing to the redundancy) per observation
+  // component, for data snooping: w = v / (sigma sqrt(r)). Computed with the point covariances.
+  // A free control axis (sigma = inf) has 0.
+  std::vector<Eigen::Vector2d> image_redundancy;
+  std::vector<Eigen::Vector3d> control_redundancy;
+  std::vector<Vector6d> pose_prior_redundancy;
+
+  [[nodiscard]] bool ok() const {
+    return termination == Termination::kConverged || termination == Termination::kMaxIterations;
+  }
+  /// Standard deviations of image i's EO (m, mgon); zeros without covariances.
+  [[nodiscard]] EoSigmas eo_sigmas(std::size_t image) const;
+};
+
+/// Runs diagnose(), computes missing initial point coordinates by forward intersection from the
+/// initial poses, adjusts, and computes covariances and residuals.
+Solution solve(const Problem& problem, const Options& options = {});
+
+}  // namespace georef::host::bundle

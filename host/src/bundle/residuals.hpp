@@ -1,0 +1,108 @@
+// The residuals of the adjustment, one type per observation type (private to the library).
+//
+// Every residual is whitened (divided by its sigma / multiplied by the whitening matrix), so the
+// cost is the plain sum of squares v^T P v, and every Jacobian is that of the whitened residual
+// with respect to the parameter increments of the blocks it touches:
+//   pose block  (6): [dp_c_L east, north, up (m), dtheta_c x, y, z (rad)],
+//                    R_L_c <- R_L_c * exp([dtheta_c]x) (pose.hpp)
+//   point block (3): [dp_L east, north, up (m)]
+// A new observation type (navigation EO with boresight and lever arm, time-correlated navigation)
+// adds one struct here with its own parameter layout and one accumulation loop in solver.cpp.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "georef/host/bundle/pose.hpp"
+#include "georef/host/camera_model.hpp"
+
+namespace georef::host::bundle::detail {
+
+inline Eigen::Matrix3d skew(const Eigen::Vector3d& w) {
+  Eigen::Matrix3d m;
+  m << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
+  return m;
+}
+
+/// Image observation: e (2) = (project_mm(io, R_L_c, p_c_L, p_L) - xy_obs_mm) / sigma_mm.
+/// Parameter blocks: pose of the image (6), point (3).
+struct ImageObservationResidual {
+  Eigen::Vector2d e;
+  Eigen::Matrix<double, 2, 6> J_pose;
+  Eigen::Matrix<double, 2, 3> J_point;
+
+  /// Returns false when the point is not in front of the camera (v_c.z >= 0): no valid residual.
+  template <bool kJacobians>
+  bool evaluate(const InteriorOrientation& io, const Pose& pose, const Eigen::Vector3d& p_L,
+                const Eigen::Vector2d& xy_obs_mm, double inv_sigma_mm) {
+    const Eigen::Vector3d v_c = pose.R_L_c.transpose() * (p_L - pose.p_c_L);
+    if (!(v_c.z() < 0.0)) return false;
+    const double f = io.focal_mm;
+    const double iz = 1.0 / v_c.z();
+    const double u = -f * v_c.x() * iz;
+    const double v = -f * v_c.y() * iz;
+    const Distortion& d = io.distortion;
+    const Eigen::Vector2d shift = distortion_shift_mm(d, u, v);
+    e = (Eigen::Vector2d(io.x0_mm + u + shift.x(), io.y0_mm + v + shift.y()) - xy_obs_mm) *
+        inv_sigma_mm;
+    if constexpr (kJacobians) {
+      // d(u, v) / d v_c
+      Eigen::Matrix<double, 2, 3> duv;
+      duv << -f * iz, 0.0, f * v_c.x() * iz * iz, 0.0, -f * iz, f * v_c.y() * iz * iz;
+      // d(measured) / d(u, v) = I + d(shift) / d(u, v)   (camera_model.hpp's Brown model)
+      Eigen::Matrix2d D = Eigen::Matrix2d::Identity();
+      if (!d.none()) {
+        const double r2 = u * u + v * v;
+        const double radial = r2 * (d.k1 + r2 * (d.k2 + r2 * d.k3));
+        const double dradial = d.k1 + r2 * (2.0 * d.k2 + 3.0 * r2 * d.k3);  // d radial / d r2
+        D(0, 0) += radial + 2.0 * u * u * dradial + 6.0 * d.p1 * u + 2.0 * d.p2 * v;
+        D(0, 1) += 2.0 * u * v * dradial + 2.0 * d.p1 * v + 2.0 * d.p2 * u;
+        D(1, 0) += 2.0 * u * v * dradial + 2.0 * d.p2 * u + 2.0 * d.p1 * v;
+        D(1, 1) += radial + 2.0 * v * v * dradial + 6.0 * d.p2 * v + 2.0 * d.p1 * u;
+      }
+      const Eigen::Matrix<double, 2, 3> J_vc = inv_sigma_mm * (D * duv);
+      // v_c = R^T (p_L - p_c_L): d/dp_L = R^T, d/dp_c_L = -R^T; with R <- R exp([dtheta]x),
+      // v_c <- exp(-[dtheta]x) v_c = v_c + [v_c]x dtheta, so d/dtheta = [v_c]x.
+      J_point = J_vc * pose.R_L_c.transpose();
+      J_pose.leftCols<3>() = -J_point;
+      J_pose.rightCols<3>() = J_vc * skew(v_c);
+    }
+    return true;
+  }
+};
+
+/// Control point: e (3) = sqrt_weight * (p_L - p_obs_L). Parameter block: point (3).
+struct ControlPointResidual {
+  Eigen::Vector3d e;
+  Eigen::Matrix3d J_point;
+  void evaluate(const Eigen::Vector3d& p_L, const Eigen::Vector3d& p_obs_L,
+                const Eigen::Matrix3d& sqrt_weight) {
+    e = sqrt_weight * (p_L - p_obs_L);
+    J_point = sqrt_weight;
+  }
+};
+
+/// The inverse of the right Jacobian of SO(3) at w: d log(R0 exp(w) exp(dw)) / d dw = Jr^-1(w).
+inline Eigen::Matrix3d right_jacobian_inverse(const Eigen::Vector3d& w) {
+  const double a2 = w.squaredNorm();
+  const Eigen::Matrix3d K = skew(w);
+  if (a2 < 1e-10) return Eigen::Matrix3d::Identity() + 0.5 * K + (1.0 / 12.0) * K * K;
+  const double a = std::sqrt(a2);
+  const double c = 1.0 / a2 - (1.0 + std::cos(a)) / (2.0 * a * std::sin(a));
+  return Eigen::Matrix3d::Identity() + 0.5 * K + c * K * K;
+}
+
+/// Pose prior: e (6) = sqrt_weight * [p_c_L - p_obs_c_L; log(R_obs^T R_L_c)], i.e. the increment
+/// from the observed to the current pose (pose_difference). Parameter block: pose (6).
+struct PosePriorResidual {
+  Vector6d e;
+  Matrix6d J_pose;
+  void evaluate(const Pose& pose, const Pose& observed, const Matrix6d& sqrt_weight) {
+    const Vector6d d = pose_difference(observed, pose);
+    e = sqrt_weight * d;
+    Matrix6d J = Matrix6d::Identity();
+    J.bottomRightCorner<3, 3>() = right_jacobian_inverse(d.tail<3>());
+    J_pose = sqrt_weight * J;
+  }
+};
+
+}  // namespace georef::host::bundle::detail
