@@ -9,7 +9,7 @@ packages=(
   libeigen3-dev libgeographiclib-dev geographiclib-tools
   libgtest-dev libgmock-dev libbenchmark-dev nlohmann-json3-dev
   libcli11-dev libserialport-dev libgpiod-dev pps-tools socat
-  libtomlplusplus-dev libsystemd-dev libsuitesparse-dev libceres-dev valgrind
+  libtomlplusplus-dev libsystemd-dev libsuitesparse-dev libceres-dev valgrind chromium
 )
 
 missing=()

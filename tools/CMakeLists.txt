@@ -25,11 +25,17 @@ georef_warnings(georef-replay-sample)
 # The host command line (`georef decode ...`; more subcommands arrive with their issues).
 find_package(CLI11 REQUIRED)
 add_executable(georef georef/main.cpp georef/decode_command.cpp georef/replay_command.cpp
-                      georef/simulate_command.cpp)
+                      georef/simulate_command.cpp georef/at_command.cpp
+                      georef/calibrate_command.cpp georef/evaluate_command.cpp)
 target_include_directories(georef PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(georef PRIVATE georef_core georef_recording_replay georef_eo_io georef_daemon_config
                                      georef_tools_common
-                                     georef_host_project CLI11::CLI11
+                                     georef_host_project georef_host_calibration CLI11::CLI11
                                      nlohmann_json::nlohmann_json)
 georef_warnings(georef)
 add_subdirectory(player)
+
+# An EO log against a simulated flight's truth (the quick start's check).
+add_executable(georef-compare-truth sample/compare_truth.cpp)
+target_link_libraries(georef-compare-truth PRIVATE georef_core georef_host_project CLI11::CLI11)
+georef_warnings(georef-compare-truth)

@@ -2,7 +2,10 @@
 // evaluate, ... arrive with their issues.)
 #include <CLI/CLI.hpp>
 
+#include "georef/at_command.hpp"
+#include "georef/calibrate_command.hpp"
 #include "georef/decode_command.hpp"
+#include "georef/evaluate_command.hpp"
 #include "georef/replay_command.hpp"
 #include "georef/simulate_command.hpp"
 
@@ -13,6 +16,9 @@ int main(int argc, char** argv) {
   georef::tools::add_decode_command(app);
   georef::tools::add_replay_command(app);
   georef::tools::add_simulate_command(app);
+  georef::tools::add_at_command(app);
+  georef::tools::add_calibrate_command(app);
+  georef::tools::add_evaluate_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

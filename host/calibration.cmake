@@ -1,0 +1,10 @@
+# georef_host_calibration: the system calibration of the seed paper on top of the bundle
+# adjustment -- the project's AT, the two-step method, the evaluation of a calibration at the
+# check points and the HTML report (docs/calibration.md).
+add_library(georef_host_calibration STATIC
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/at.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/two_step.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/evaluate.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/report.cpp)
+target_link_libraries(georef_host_calibration PUBLIC georef_host_bundle georef_host_project)
+georef_warnings(georef_host_calibration)

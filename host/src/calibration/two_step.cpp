@@ -1,0 +1,211 @@
+#include "georef/host/calibration/two_step.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include <Eigen/Dense>
+
+#include "georef/core/rotation.hpp"
+#include "georef/core/units.hpp"
+
+namespace georef::host::calibration {
+
+namespace hp = host::project;
+using bundle::Matrix6d;
+using bundle::Vector6d;
+
+const char* to_string(TwoStepWeights weights) {
+  return weights == TwoStepWeights::full ? "full" : "diagonal";
+}
+
+const std::vector<std::string>& calibration_parameter_names() {
+  static const std::vector<std::string> names{"boresight_omega", "boresight_phi", "boresight_kappa",
+                                              "lever_x",         "lever_y",       "lever_z"};
+  return names;
+}
+
+TwoStepResult two_step(const hp::Project& project, const AtResult& at,
+                       const TwoStepOptions& options) {
+  const bundle::Solution& s = at.solution;
+  const std::size_t n = s.poses.size();
+  if (n < 2) throw CalibrationError("two-step: the AT has fewer than 2 images");
+  if (s.cov_pose.size() != n) throw CalibrationError("two-step: the AT has no EO covariances");
+
+  TwoStepResult r;
+  r.weights = options.weights;
+  r.images.resize(n);
+  std::vector<Matrix6d> W(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t pi = at.at.project_image[i];
+    const hp::Image& im = project.images[pi];
+    const Eigen::Matrix3d R_L_b =
+        project.frame.R_L_n(im.imu.lat_rad, im.imu.lon_rad) * core::R_n_b_from_rph(im.rph);
+    const Eigen::Matrix3d R_b_L = R_L_b.transpose();
+    ImageDiscrepancy& d = r.images[i];
+    d.image = pi;
+    d.time_s = im.time_s;
+    d.strip = im.strip;
+    d.R_b_c = R_b_L * s.poses[i].R_L_c;
+    d.lever_b_m = R_b_L * (s.poses[i].p_c_L - project.imu_L(pi));
+    Matrix6d T = Matrix6d::Zero();
+    T.topLeftCorner<3, 3>() = R_b_L;
+    T.bottomRightCorner<3, 3>().setIdentity();
+    d.cov = T * s.cov_pose[i] * T.transpose();
+    if (options.navigation_covariance && im.sigmas) {
+      const hp::NavSigmas& ns = *im.sigmas;
+      // Position: the IMU position error (NED sigmas) enters a_b as -R_b_L dp_imu_L. (The
+      // attitude error's effect on a_b, |dtheta| |p_c - p_imu| ~ 1e-4 * 0.3 m, is neglected.)
+      const Eigen::Matrix3d R_L_n = project.frame.R_L_n(im.imu.lat_rad, im.imu.lon_rad);
+      const Eigen::Vector3d var_ned(ns.north_m * ns.north_m, ns.east_m * ns.east_m,
+                                    ns.down_m * ns.down_m);
+      const Eigen::Matrix3d R_b_n = R_b_L * R_L_n;
+      d.cov.topLeftCorner<3, 3>() += R_b_n * var_ned.asDiagonal() * R_b_n.transpose();
+      // Attitude: R_n_b(rph + e) = R_n_b exp([E e]x), E the body-frame rate matrix of the
+      // aerospace sequence; in R_b_c_i = R_b_n(nav) R_n_c this is R_b_c exp(-[R_c_b E e]x).
+      const double sr = std::sin(im.rph.roll_rad), cr = std::cos(im.rph.roll_rad);
+      const double sp = std::sin(im.rph.pitch_rad), cp = std::cos(im.rph.pitch_rad);
+      Eigen::Matrix3d E;
+      E << 1.0, 0.0, -sp, 0.0, cr, sr * cp, 0.0, -sr, cr * cp;
+      const Eigen::Vector3d var_rph(ns.roll_rad * ns.roll_rad, ns.pitch_rad * ns.pitch_rad,
+                                    ns.heading_rad * ns.heading_rad);
+      const Eigen::Matrix3d M = d.R_b_c.transpose() * E;
+      d.cov.bottomRightCorner<3, 3>() += M * var_rph.asDiagonal() * M.transpose();
+    }
+    d.cov = 0.5 * (d.cov + d.cov.transpose()).eval();
+    if (options.weights == TwoStepWeights::diagonal) {
+      W[i] = Matrix6d::Zero();
+      for (int k = 0; k < 6; ++k) {
+        if (!(d.cov(k, k) > 0.0)) {
+          throw CalibrationError("two-step: image '" + im.id + "' has a zero EO variance");
+        }
+        W[i](k, k) = 1.0 / d.cov(k, k);
+      }
+    } else {
+      Eigen::LDLT<Matrix6d> ldlt(d.cov);
+      if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) {
+        throw CalibrationError("two-step: image '" + im.id +
+                               "' has an EO covariance that is not positive definite");
+      }
+      W[i] = ldlt.solve(Matrix6d::Identity());
+      W[i] = 0.5 * (W[i] + W[i].transpose()).eval();
+    }
+  }
+  Matrix6d N = Matrix6d::Zero();
+  for (const Matrix6d& w : W) N += w;
+  const Eigen::LDLT<Matrix6d> Nf(N);
+  const Matrix6d Ninv = Nf.solve(Matrix6d::Identity());
+
+  // Weighted mean; the rotation on the group (start: the first image's boresight).
+  Eigen::Matrix3d R_ref = r.images[0].R_b_c;
+  Eigen::Vector3d lever = Eigen::Vector3d::Zero();
+  for (r.iterations = 1; r.iterations <= options.max_iterations; ++r.iterations) {
+    Vector6d b = Vector6d::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      Vector6d di;
+      di.head<3>() = r.images[i].lever_b_m;
+      di.tail<3>() = bundle::rotation_log(R_ref.transpose() * r.images[i].R_b_c);
+      b += W[i] * di;
+    }
+    const Vector6d x = Ninv * b;
+    lever = x.head<3>();
+    R_ref = R_ref * bundle::rotation_exp(x.tail<3>());
+    if (x.tail<3>().norm() < options.tolerance_rad) {
+      r.converged = true;
+      break;
+    }
+  }
+  r.iterations = std::min(r.iterations, options.max_iterations);
+  r.R_b_c = R_ref;
+  r.lever_b_m = lever;
+  for (ImageDiscrepancy& d : r.images) {
+    d.residual.head<3>() = d.lever_b_m - lever;
+    d.residual.tail<3>() = bundle::rotation_log(R_ref.transpose() * d.R_b_c);
+  }
+
+  // Variance factors and the covariance of the estimate.
+  const double dof = static_cast<double>(n - 1);
+  if (options.weights == TwoStepWeights::diagonal) {
+    for (int k = 0; k < 6; ++k) {
+      double sum = 0.0;
+      for (std::size_t i = 0; i < n; ++i) {
+        sum += W[i](k, k) * r.images[i].residual[k] * r.images[i].residual[k];
+      }
+      r.variance_factor[k] = sum / dof;
+    }
+    const Vector6d sk = r.variance_factor.cwiseSqrt();
+    r.cov.setZero();
+    for (std::size_t i = 0; i < n; ++i) {
+      const Matrix6d A = Ninv * W[i];
+      const Matrix6d C = sk.asDiagonal() * r.images[i].cov * sk.asDiagonal();
+      r.cov += A * C * A.transpose();
+    }
+  } else {
+    double sum = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      sum += r.images[i].residual.dot(W[i] * r.images[i].residual);
+    }
+    r.variance_factor.setConstant(sum / (6.0 * dof));
+    r.cov = r.variance_factor[0] * Ninv;
+  }
+  r.cov = 0.5 * (r.cov + r.cov.transpose()).eval();
+
+  // To FORMATS.md's order and omega/phi/kappa: [opk; lever] = P [lever; dtheta].
+  const Eigen::Matrix3d J = bundle::opk_jacobian(r.R_b_c);
+  Eigen::Matrix<double, 6, 6> P = Eigen::Matrix<double, 6, 6>::Zero();
+  P.topRightCorner<3, 3>() = J;
+  P.bottomLeftCorner<3, 3>().setIdentity();
+  const Eigen::Matrix<double, 6, 6> C = P * r.cov * P.transpose();
+  const core::OmegaPhiKappa opk = core::opk_from_R(r.R_b_c);
+  r.value = {opk.omega_rad, opk.phi_rad, opk.kappa_rad, lever.x(), lever.y(), lever.z()};
+  for (int k = 0; k < 6; ++k) r.sigma[static_cast<std::size_t>(k)] = std::sqrt(C(k, k));
+  for (int a = 0; a < 6; ++a) {
+    for (int b = 0; b < 6; ++b) {
+      const double den = std::sqrt(C(a, a) * C(b, b));
+      r.correlation(a, b) = a == b ? 1.0 : (den > 0.0 ? C(a, b) / den : 0.0);
+    }
+  }
+  return r;
+}
+
+hp::Calibration to_calibration(const hp::Project& project, const AtResult& at,
+                               const TwoStepResult& r, const core::OmegaPhiKappa& near) {
+  hp::Calibration c;
+  const auto wrap = [](double deg, double near_rad) {
+    const double n = core::rad_to_deg(near_rad);
+    return deg - 360.0 * std::round((deg - n) / 360.0);
+  };
+  c.method = r.weights == TwoStepWeights::full ? "two-step-full" : "two-step";
+  c.boresight_opk_deg = {wrap(core::rad_to_deg(r.value[0]), near.omega_rad),
+                         core::rad_to_deg(r.value[1]),
+                         wrap(core::rad_to_deg(r.value[2]), near.kappa_rad)};
+  c.boresight_sigma_mgon = std::array<double, 3>{
+      core::rad_to_mgon(r.sigma[0]), core::rad_to_mgon(r.sigma[1]), core::rad_to_mgon(r.sigma[2])};
+  c.lever_arm_m = {r.value[3], r.value[4], r.value[5]};
+  c.lever_arm_sigma_m = std::array<double, 3>{r.sigma[3], r.sigma[4], r.sigma[5]};
+  c.sigma0_um = at.solution.sigma0_um;
+  c.correlation_names = calibration_parameter_names();
+  c.correlation.resize(36);
+  for (int a = 0; a < 6; ++a) {
+    for (int b = 0; b < 6; ++b)
+      c.correlation[static_cast<std::size_t>(6 * a + b)] = r.correlation(a, b);
+  }
+  std::set<int> strips;
+  for (const std::size_t i : at.at.project_image) {
+    c.images.push_back(project.images[i].id);
+    if (project.images[i].strip > 0) strips.insert(project.images[i].strip);
+  }
+  c.strips.assign(strips.begin(), strips.end());
+  for (const hp::GroundPoint& g : project.ground_points) {
+    if (g.role == hp::Role::control && at.at.problem.point_index(g.id).has_value()) {
+      c.control_points.push_back(g.id);
+    }
+  }
+  c.iterations = at.solution.iterations;
+  c.converged = at.solution.termination == bundle::Termination::kConverged;
+  c.origin_lat_lon_deg = std::array<double, 2>{project.origin.lat_deg, project.origin.lon_deg};
+  c.project = project.folder.string();
+  return c;
+}
+
+}  // namespace georef::host::calibration

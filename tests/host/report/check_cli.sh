@@ -1,0 +1,76 @@
+#!/bin/bash
+# End-to-end test of `georef at`, `georef calibrate`, `georef evaluate` and report.html.
+# Usage: check_cli.sh GEOREF WORKDIR [report]
+#  - without "report": bad inputs (unknown image in image_points.csv, duplicate ground point,
+#    missing column, too little control) give a one-line error, exit 1 and write nothing; a good
+#    run writes its files.
+#  - with "report": renders the calibrate report in Debian's chromium (headless) and checks the
+#    page; exit 77 (ctest SKIP_RETURN_CODE) when chromium is not installed.
+set -u
+G=$1; W=$2; MODE=${3:-cli}
+fail() { echo "FAIL: $*"; exit 1; }
+rm -rf "$W"; mkdir -p "$W"
+"$G" simulate --preset pavia --out "$W/sim" --nav-correlation-s 0.001 > /dev/null || fail simulate
+
+if [ "$MODE" = report ]; then
+  CHROME=$(command -v chromium || command -v chromium-browser || true)
+  if [ -z "$CHROME" ]; then echo "SKIPPED: chromium is not installed (apt-get install chromium)"; exit 77; fi
+  "$G" calibrate "$W/sim" --out "$W/cal" -q > "$W/cal.log" 2>&1 || { cat "$W/cal.log"; fail calibrate; }
+  "$CHROME" --headless --no-sandbox --disable-gpu --enable-logging=stderr --v=0 \
+      --dump-dom "file://$W/cal/report.html" > "$W/dom.html" 2> "$W/chrome.err" || fail "chromium exit $?"
+  grep -q "<title>georef calibrate: two-step of $W/sim</title>" "$W/dom.html" || fail "title"
+  # Browser errors: console messages, uncaught exceptions, failed loads.
+  if grep -E "CONSOLE|Uncaught|net::ERR|Failed to load" "$W/chrome.err"; then fail "browser reported errors"; fi
+  # The calibration table's numbers, as calibration.json has them.
+  for key in boresight_opk_deg lever_arm_m; do
+    dec=6; [ $key = lever_arm_m ] && dec=4
+    vals=$(tr -d '\n ' < "$W/cal/calibration.json" | sed -E "s/.*\"$key\":\[([^]]*)\].*/\1/" | tr ',' ' ')
+    for v in $vals; do
+      f=$(printf "%.${dec}f" "$v")
+      grep -q "<td>$f</td>" "$W/dom.html" || fail "calibration value $f ($key) not in the page"
+    done
+  done
+  images=$(($(grep -vc '^#' "$W/sim/nav.csv") - 1))
+  control=$(grep -c ',control,' "$W/sim/ground_points.csv")
+  check=$(grep -c ',check,' "$W/sim/ground_points.csv")
+  checkpoints=$(($(grep -c '' "$W/cal/checkpoints.csv") - 1))
+  count() { grep -o "$1" "$W/dom.html" | wc -l; }
+  [ "$(count '<circle class="image"')" -eq "$images" ] || fail "image markers $(count '<circle class="image"') != $images"
+  [ "$(count '<rect class="control"')" -eq "$control" ] || fail "control markers != $control"
+  [ "$(count '<circle class="check"')" -eq "$check" ] || fail "check markers != $check"
+  [ "$(count '<line class="residual"')" -eq "$checkpoints" ] || fail "residual vectors != $checkpoints"
+  [ "$(count '<circle class="discrepancy"')" -eq $((6 * images)) ] || fail "discrepancy markers"
+  grep -q "<svg" "$W/dom.html" || fail "no svg"
+  if grep -E "<script|https?://[^\"]*\.(js|css)" "$W/cal/report.html"; then fail "report not self-contained"; fi
+  echo "report OK: $images images, $control control, $check check points, $checkpoints residuals"
+  exit 0
+fi
+
+# A good run.
+"$G" at "$W/sim" --out "$W/at" -q > "$W/at.log" 2>&1 || { cat "$W/at.log"; fail "at"; }
+for f in eo.csv checkpoints.csv summary.json; do [ -s "$W/at/$f" ] || fail "at: no $f"; done
+grep -q "converged" "$W/at.log" || fail "at: no stop reason"
+"$G" calibrate "$W/sim" --out "$W/cal" -q > /dev/null 2>&1 || fail calibrate
+"$G" evaluate "$W/sim" --calibration "$W/cal/calibration.json" --out "$W/ev" > "$W/ev.log" 2>&1 || fail evaluate
+grep -q "^all " "$W/ev.log" || fail "evaluate: no table"
+for f in eo.csv checkpoints.csv summary.json report.html; do [ -s "$W/ev/$f" ] || fail "evaluate: no $f"; done
+
+# Bad inputs: one line on stderr, exit 1, nothing written.
+bad() {  # name, expected message part, sed script, file
+  local name=$1 expect=$2 script=$3 file=$4
+  rm -rf "$W/$name"; cp -r "$W/sim" "$W/$name"
+  sed -i -E "$script" "$W/$name/$file"
+  "$G" at "$W/$name" --out "$W/$name-out" -q > "$W/$name.out" 2> "$W/$name.err"
+  local rc=$?
+  [ $rc -eq 1 ] || fail "$name: exit $rc"
+  [ "$(wc -l < "$W/$name.err")" -eq 1 ] || { cat "$W/$name.err"; fail "$name: not one line"; }
+  grep -q -- "$expect" "$W/$name.err" || { cat "$W/$name.err"; fail "$name: message"; }
+  [ ! -e "$W/$name-out" ] || fail "$name: wrote output"
+  echo "$name: $(cat "$W/$name.err")"
+}
+bad unknown_image "image '999' is not in nav.csv" '2s/^[^,]*,/999,/' image_points.csv
+bad duplicate_point "appears twice" '3s/^[^,]*,/A0001,/' ground_points.csv
+bad missing_column "missing required column 'x_mm'" '1s/x_mm/x_px/' image_points.csv
+bad little_control "too little control\|TooLittleControl\|control" 's/,control,/,check,/g' ground_points.csv
+"$G" at "$W/sim" --strips 1,x -q 2> "$W/usage.err"; [ $? -eq 2 ] || fail "usage exit"
+echo "cli OK"

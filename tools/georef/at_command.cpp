@@ -1,0 +1,125 @@
+#include "georef/at_command.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "georef/core/units.hpp"
+#include "georef/host/calibration/at.hpp"
+#include "georef/host/calibration/report.hpp"
+#include "georef/host/project/atomic_write.hpp"
+
+namespace georef::tools {
+namespace {
+
+namespace hc = host::calibration;
+namespace hp = host::project;
+
+struct AtCommandOptions {
+  std::string dir;
+  std::string out;
+  std::string strips;
+  std::string images;
+  std::string control;
+  std::vector<double> boresight_deg;
+  bool force = false;
+  bool quiet = false;
+};
+
+int run_at_command(const AtCommandOptions& o) {
+  const char* me = "georef at";
+  std::vector<int> strips;
+  std::vector<std::string> images, control;
+  core::CameraMount nominal;
+  try {
+    if (!o.strips.empty()) strips = hp::parse_strip_list(o.strips, "--strips");
+    if (!o.images.empty()) images = hp::parse_id_list(o.images, "--images");
+    if (!o.control.empty()) control = hp::parse_id_list(o.control, "--control");
+    if (!o.boresight_deg.empty()) {
+      if (o.boresight_deg.size() != 3) {
+        throw hp::ProjectError("--boresight-deg: expected OMEGA,PHI,KAPPA in degrees");
+      }
+      nominal.boresight = {core::deg_to_rad(o.boresight_deg[0]),
+                           core::deg_to_rad(o.boresight_deg[1]),
+                           core::deg_to_rad(o.boresight_deg[2])};
+    }
+  } catch (const hp::ProjectError& e) {
+    std::fprintf(stderr, "%s: %s\n", me, e.what());
+    return 2;
+  }
+  bool selection_error = false;
+  try {
+    const auto t0 = std::chrono::steady_clock::now();
+    const hc::SelectedProject sp =
+        hc::read_selected_project(o.dir, strips, images, control, &selection_error);
+    const hp::Project& p = sp.selected;
+    if (!o.quiet) {
+      for (const std::string& w : p.warnings) std::printf("warning: %s\n", w.c_str());
+    }
+    hc::AtOptions at_options;
+    at_options.nominal_mount = nominal;
+    host::bundle::Options solver;
+    if (!o.quiet) {
+      solver.on_iteration = [](const host::bundle::IterationInfo& it) {
+        std::printf(
+            "  iteration %2d: cost %.6g (%+.2e), max update %.3g m, %.3g mgon, lambda %g%s, "
+            "%.3f s\n",
+            it.iteration, it.cost, it.cost_change_rel, it.max_position_update_m,
+            core::rad_to_mgon(it.max_angle_update_rad), it.lambda, it.accepted ? "" : " (rejected)",
+            it.seconds);
+      };
+    }
+    const hc::AtResult r = hc::run_at(p, at_options, solver);
+    const auto t1 = std::chrono::steady_clock::now();
+    const std::string out = o.out.empty() ? (std::filesystem::path(o.dir) / "at").string() : o.out;
+    hp::write_folder_atomically(out, o.force, [&](const std::filesystem::path& tmp) {
+      hp::write_eo_csv(tmp / "eo.csv", r.eo);
+      hp::write_checkpoints_csv(tmp / "checkpoints.csv", r.checkpoints);
+      hp::write_summary_json(tmp / "summary.json", r.summary);
+    });
+    for (const std::string& w : r.at.warnings) std::printf("warning: %s\n", w.c_str());
+    std::printf("AT: %s\n", r.solution.message.c_str());
+    std::printf(
+        "  %zu images, %zu image points, %zu control points, %zu check points; sigma0 %.3f um "
+        "(redundancy %ld); %.3f s\n",
+        r.summary.images, r.summary.image_points, r.summary.control_points, r.checkpoints.size(),
+        r.solution.sigma0_um, r.solution.redundancy,
+        std::chrono::duration<double>(t1 - t0).count());
+    if (!r.checkpoints.empty()) std::printf("%s", hc::format_summary_table(r.summary).c_str());
+    std::printf("-> %s\n", out.c_str());
+    return 0;
+  } catch (const hp::ProjectError& e) {
+    std::fprintf(stderr, "%s: %s\n", me, e.what());
+    return selection_error ? 2 : 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", me, e.what());
+    return 1;
+  }
+}
+
+}  // namespace
+
+void add_at_command(CLI::App& app) {
+  auto o = std::make_shared<AtCommandOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "at",
+      "Ground-controlled aerial triangulation of a project folder (docs/calibration.md): writes "
+      "eo.csv, checkpoints.csv and summary.json into --out. Exit 0 ok, 1 failure (bad input, "
+      "rank deficiency, no convergence, write error), 2 usage.");
+  cmd->add_option("DIR", o->dir, "the project folder")->required();
+  cmd->add_option("--out,-o", o->out, "output folder (default DIR/at; must not exist or be empty)");
+  cmd->add_option("--strips", o->strips, "only these strips, e.g. 1,3-5");
+  cmd->add_option("--images", o->images, "only these images, e.g. 12,13,14");
+  cmd->add_option("--control", o->control,
+                  "these ground points are control, every other one check");
+  cmd->add_option("--boresight-deg", o->boresight_deg,
+                  "nominal boresight omega,phi,kappa for the initial poses (default 180,0,180)")
+      ->delimiter(',');
+  cmd->add_flag("--force", o->force, "replace a non-empty --out folder");
+  cmd->add_flag("--quiet,-q", o->quiet, "no per-iteration progress");
+  cmd->callback([o]() { throw CLI::RuntimeError(run_at_command(*o)); });
+}
+
+}  // namespace georef::tools
