@@ -4,6 +4,7 @@
 #include <sched.h>
 #include <signal.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
 #include <sys/signalfd.h>
 #include <sys/stat.h>
 #include <systemd/sd-daemon.h>
@@ -55,6 +56,14 @@ double cpu_seconds() {
   timespec ts{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+// User and system CPU since process start (the kernel's share: reads, polls, wake-ups).
+void cpu_split(double& user_s, double& system_s) {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  user_s = static_cast<double>(u.ru_utime.tv_sec) + 1e-6 * static_cast<double>(u.ru_utime.tv_usec);
+  system_s =
+      static_cast<double>(u.ru_stime.tv_sec) + 1e-6 * static_cast<double>(u.ru_stime.tv_usec);
 }
 
 // Latency from the read of the bytes that completed a bracket to the EO record's write, in
@@ -314,6 +323,8 @@ struct Daemon::State final : core::EoSink {
     }
     const double up_s = 1e-9 * static_cast<double>(mono_now() - start_mono_ns);
     const double cpu_s = cpu_seconds() - start_cpu_s;
+    double user_s = 0.0, system_s = 0.0;
+    cpu_split(user_s, system_s);
     const hal::StreamState port = receiver ? receiver->state() : hal::StreamState::kClosed;
     const char* port_state = port == hal::StreamState::kOpen    ? "open"
                              : port == hal::StreamState::kDown  ? "down"
@@ -333,7 +344,8 @@ struct Daemon::State final : core::EoSink {
         " (%" PRIu64 " no pose, %" PRIu64 " flagged); drops: queue %" PRIu64 ", eo-log %" PRIu64
         ", recorder %" PRIu64 ", feed %" PRIu64
         "; recorder %s%s; cpu %.3f s "
-        "(%.4f %% of a core); latency p50 %.0f us p99 %.0f us (%" PRIu64
+        "(%.4f %% of a core; process user %.3f s, system %.3f s); latency p50 %.0f us p99 %.0f us "
+        "(%" PRIu64
         "); feed clients %zu; "
         "allocations since start-up %lld",
         up_s, port_state, pc.bytes, frames, crc, skipped,
@@ -343,8 +355,8 @@ struct Daemon::State final : core::EoSink {
         eo_flagged, g.counters().queue_overflows, eo_log.counters().write_errors,
         rc ? rc->records_dropped : 0, feed.counters().dropped_slow, recording ? "on" : "off",
         rc && rc->disk_full ? " (DISK FULL)" : "", cpu_s, up_s > 0 ? 100.0 * cpu_s / up_s : 0.0,
-        latency.quantile_us(0.5), latency.quantile_us(0.99), latency.total(), feed.clients(),
-        allocations);
+        user_s, system_s, latency.quantile_us(0.5), latency.quantile_us(0.99), latency.total(),
+        feed.clients(), allocations);
     if (n < 0) return 0;
     return std::min(static_cast<std::size_t>(n), capacity - 1);
   }

@@ -68,7 +68,7 @@ config live
 play_with "$work/flight-$seconds" "$build/firmware/georefd" --config "$work/live.toml" -q
 status=$(grep "georefd: up" "$work/daemon.log" | tail -1)
 echo "$status" | grep -o "EO [0-9]* ([0-9]* no pose, [0-9]* flagged)"
-echo "$status" | grep -o "cpu [0-9.]* s ([0-9.]* % of a core)"
+echo "$status" | grep -o "cpu [0-9.]* s ([0-9.]* % of a core; process user [0-9.]* s, system [0-9.]* s)"
 echo "$status" | grep -o "latency p50 [0-9]* us p99 [0-9]* us ([0-9]*)"
 grep -o "timing bytes: .*" "$work/play.log" || true
 
