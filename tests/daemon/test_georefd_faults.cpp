@@ -133,3 +133,50 @@ TEST(GeorefdFaults, UnplugGapGarbageBurstAndLostPps) {
 
 }  // namespace
 }  // namespace georef::test
+
+namespace georef::test {
+namespace {
+
+// A flight across the end of a GPS week (604800 s): the NovAtel headers and marks carry week and
+// milliseconds of week, the EO log week and seconds of week; nothing may jump by a week.
+TEST(GeorefdFaults, FlightAcrossAGpsWeekRollover) {
+  DaemonSetup setup;
+  setup.dir = fresh_dir("week_rollover");
+  setup.camera_source = "marks";
+  setup.pps_source = "none";
+  ASSERT_TRUE(simulate(setup.dir, 30.0, {"--start-week", "2238", "--start-tow-s", "604785"}))
+      << slurp(setup.dir + "/simstream.log");
+  setup.write_config();
+  Process daemon;
+  ASSERT_TRUE(
+      daemon.start({setup.binary, "--config", setup.config_path()}, setup.dir + "/georefd.log"));
+  ASSERT_EQ(run({kPlayer, setup.dir + "/sim/flight.grec", "--pty", setup.pty(), "--speed", "4",
+                 "--start-delay-ms", "300", "--max-block-ms", "10000"},
+                setup.dir + "/play.log"),
+            0);
+  usleep(300'000);
+  ASSERT_TRUE(daemon.signal(SIGTERM));
+  ASSERT_TRUE(daemon.wait_for(30.0));
+  const Table eo = Table::read(setup.eo_path());
+  const Table truth = Table::read(setup.dir + "/sim/truth.csv");
+  ASSERT_EQ(truth.rows.size(), 15u);
+  EXPECT_EQ(eo.rows.size(), truth.rows.size());
+  std::size_t before = 0, after = 0;
+  for (std::size_t r = 0; r < eo.rows.size(); ++r) {
+    const long week = std::stol(eo.at(r, "gps_week"));
+    EXPECT_TRUE(week == 2238 || week == 2239) << week;
+    (week == 2238 ? before : after) += 1;
+    EXPECT_EQ(eo.at(r, "gps_week"), truth.at(r, "mid_gps_week"));
+    EXPECT_EQ(eo.at(r, "flags"), "") << "row " << r;
+  }
+  EXPECT_GE(before, 5u);
+  EXPECT_GE(after, 5u);
+  const TruthComparison c = compare_with_truth(eo, truth);
+  EXPECT_EQ(c.compared, truth.rows.size());
+  EXPECT_LT(c.worst_position_m, 1e-3);
+  EXPECT_LT(c.worst_attitude_mgon, 0.1);
+  EXPECT_LT(c.worst_mid_time_ns, 1.0) << "marks: exact times";
+}
+
+}  // namespace
+}  // namespace georef::test

@@ -15,12 +15,17 @@ W = a.work
 mono = time.monotonic_ns  # CLOCK_MONOTONIC, the player's clock
 
 # The schedule, in recording seconds after t0 (the player's mapping: host = S + t).
-GAP_AT, GAP_FOR = 27.0, 2.0          # UART stall: no bytes for 2 s
-GARBAGE_AT, GARBAGE_BYTES = 31.0, 5000
+GAP_AT, GAP_FOR = 27.0, 9.5          # UART stall: no bytes for 9.5 s
+GARBAGE_AT, GARBAGE_BYTES = 38.0, 5000
+QUEUE = 64                            # core's kPendingEvents
 normal = [4.0 + 2.0 * i for i in range(10)]                 # 4 .. 22 s
 burst = [24.0 + 0.15 * i for i in range(12)]                # 12 pulses, 150 ms apart
-stall = [26.5, 28.0, 30.0]                                  # before, inside, after the stall
-after = [32.0, 34.0, 36.0, 38.0]                            # after the garbage
+# Inside the stall the events wait for navigation that does not come (max_wait_ms is 20 s in the
+# guest's configuration): 72 pulses 125 ms apart fill the 64-event queue, and the oldest are
+# resolved early, flagged queue-overflow, as on the host (QMP cannot pulse faster than ~110 ms,
+# so a burst beyond capacity needs navigation that is late, not pulses that are fast).
+stall = [26.5] + [27.2 + 0.125 * i for i in range(72)] + [37.0]
+after = [39.0, 41.0, 43.0, 45.0]                            # after the garbage
 schedule = sorted([(t, "normal") for t in normal] + [(t, "burst") for t in burst] +
                   [(t, "stall") for t in stall] + [(t, "garbage") for t in after])
 
@@ -284,8 +289,9 @@ if good:
     print("   event time (guest EO) minus QMP send time (host, mapped): min %+.3f mean %+.3f max %+.3f ms"
           % (min(good) * 1e3, mean * 1e3, max(good) * 1e3))
     check(max(abs(o) for o in good) < 0.050, "every EO event time within 50 ms of its QMP pulse")
-check(compared >= len(pulses) - 3, "EO records compared with the truth: %d" % compared)
-check(posed >= len(pulses) - 3, "EO records with a pose: %d of %d" % (posed, len(pulses)))
+in_stall = sum(1 for t, kind, _, _ in pulses if kind == "stall" and GAP_AT < t < GAP_AT + GAP_FOR)
+check(compared >= len(pulses) - in_stall - 3, "EO records compared with the truth: %d (%d in the stall)" % (compared, in_stall))
+check(posed >= len(pulses) - in_stall - 3, "EO records with a pose: %d of %d" % (posed, len(pulses)))
 check(worst_pos < 0.10, "EO position = truth interpolated at the EO's own time (%d records): worst %.6f m (< 0.10 m)" % (compared, worst_pos))
 check(worst_att < 5.0, "EO attitude = truth interpolated at the EO's own time: worst %.4f mgon (< 5 mgon)" % worst_att)
 
@@ -312,10 +318,17 @@ check(port and int(port[-1][1]) == delivered,
 check(status_number("PPS") > 30, "PPS pulses through the relay: %d" % status_number("PPS"))
 ce = re.findall(r"camera edges (\d+)", glog)
 check(ce and int(ce[-1]) == len(pulses), "camera edges counted by georefd: %s" % (ce[-1] if ce else "?"))
-check(re.search(r"drops: queue 0,", glog) is not None, "no event-queue overflow at 150 ms spacing (QMP cannot go faster)")
+inside = sum(1 for t, kind in schedule if kind == "stall" and GAP_AT < t < GAP_AT + GAP_FOR)
+overflowed = sum(1 for row in rows if "queue-overflow" in row[3])
+check(overflowed >= inside - QUEUE,
+      "queue beyond capacity: %d pulses waited in the stall, %d resolved early flagged queue-overflow (>= %d)"
+      % (inside, overflowed, inside - QUEUE))
+drops = re.findall(r"drops: queue (\d+),", glog)
+check(drops and int(drops[-1]) == overflowed,
+      "georefd's queue drop counter equals the flagged records: %s" % (drops[-1] if drops else "?"))
 
 # 5. CPU.
-ups = re.findall(r"up ([\d.]+) s;.*?cpu ([\d.]+) s \(([\d.]+) % of a core\)", glog)
+ups = re.findall(r"up ([\d.]+) s;.*?cpu ([\d.]+) s \(([\d.]+) % of a core", glog)
 if ups:
     up, cpu, pct = (float(x) for x in ups[-1])
     print("== HIL: guest CPU: %.3f s in %.1f s up = %.2f ms of guest CPU per second of flight (%.3f %% of a core)"

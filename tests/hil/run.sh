@@ -41,7 +41,7 @@ echo "== HIL: work directory $work"
 #    a dense truth table (50 Hz nav: what the emulated 16550 sustains under TCG, see docs/hil.md)
 #    to give (truth.csv) to interpolate at the guest's event times; the recording's
 #    camera edges are not played into the guest (the camera pulses come from QMP).
-"$tools/georef-simstream" --out "$work/sim" --protocol novatel --duration-s "${GEOREF_HIL_FLIGHT_S:-42}" \
+"$tools/georef-simstream" --out "$work/sim" --protocol novatel --duration-s "${GEOREF_HIL_FLIGHT_S:-49}" \
   --nav-rate-hz "${GEOREF_HIL_NAV_RATE_HZ:-50}" --pulse-interval-s 0.01 --no-marks >"$work/simstream.log" 2>&1 ||
   { cat "$work/simstream.log"; echo "HIL: FAILED: georef-simstream" >&2; exit 1; }
 
@@ -107,6 +107,8 @@ grid = "utm"
 [navigation]
 max_gap_ms = 50
 max_extrapolation_ms = 10
+# Events wait up to 20 s for navigation: the UART stall of the test then queues more than 64.
+max_wait_ms = 20000
 
 [output]
 eo_log = "/var/lib/georef/eo.csv"

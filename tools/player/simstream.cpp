@@ -57,11 +57,14 @@ void close_checked(std::FILE* f, const std::filesystem::path& path) {
 
 }  // namespace
 
-sim::FlightPlan simstream_flight_plan() {
+sim::FlightPlan simstream_flight_plan(const SimstreamOptions& o) {
   sim::FlightPlan plan;
-  // 2022-11-27 is the start of GPS week 2238; the flight starts on its Monday morning (as the
-  // bundled sample). The default pattern: 6 strips of 6 km, about 10 minutes.
-  plan.start = core::gps_time_from_week(2238, (86'400 + 9 * 3600 + 12 * 60) * kNsPerSecond);
+  // 2022-11-27 is the start of GPS week 2238; by default the flight starts on its Monday morning
+  // (as the bundled sample). The default pattern: 6 strips of 6 km, about 10 minutes.
+  if (o.start_week < 0 || !(o.start_tow_s >= 0.0 && o.start_tow_s < 604'800.0)) {
+    throw std::invalid_argument("--start-week/--start-tow-s: week >= 0 and 0 <= seconds < 604800");
+  }
+  plan.start = core::gps_time_from_week(o.start_week, std::llround(o.start_tow_s * 1e9));
   return plan;
 }
 
@@ -94,7 +97,7 @@ sim::StreamPlan simstream_stream_plan(const SimstreamOptions& o) {
 }
 
 SimstreamResult run_simstream(const SimstreamOptions& o) {
-  const sim::FlightPlan flight_plan = simstream_flight_plan();
+  const sim::FlightPlan flight_plan = simstream_flight_plan(o);
   const sim::Flight flight(flight_plan);
   const sim::StreamPlan plan = simstream_stream_plan(o);
   if (plan.end_s > flight.duration_s()) {

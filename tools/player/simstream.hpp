@@ -27,6 +27,10 @@ struct SimstreamOptions {
   bool marks = true;  ///< receiver event marks (MARK1TIME / Group 5)
   bool pps = true;
   std::uint64_t seed = 1;  ///< the host clock's edge jitter
+  /// GPS time of the flight's start: week and seconds of week (a start shortly before 604800 s
+  /// flies across a week rollover).
+  int start_week = 2238;
+  double start_tow_s = 86'400 + 9 * 3600 + 12 * 60;
   std::string out_dir;
 };
 
@@ -40,8 +44,8 @@ inline constexpr std::uint16_t kCameraLine = 0;
 inline constexpr std::uint16_t kPpsLine = 1;
 inline constexpr std::uint16_t kReceiverPort = 0;
 
-/// The flight simulated (fixed: GPS week 2238, Monday 09:12, the sample flight's area).
-sim::FlightPlan simstream_flight_plan();
+/// The flight simulated (the sample flight's area; by default GPS week 2238, Monday 09:12).
+sim::FlightPlan simstream_flight_plan(const SimstreamOptions& options = {});
 /// The stream plan for these options. Throws std::invalid_argument with a one-line reason.
 sim::StreamPlan simstream_stream_plan(const SimstreamOptions& options);
 

@@ -33,6 +33,11 @@ int main(int argc, char** argv) {
   app.add_flag("--no-marks", no_marks, "no receiver event marks (MARK1TIME / Group 5)");
   app.add_flag("--no-pps", no_pps, "no PPS edges");
   app.add_option("--seed", o.seed, "seed of the host clock's edge jitter")->capture_default_str();
+  app.add_option("--start-week", o.start_week, "GPS week of the flight's start")
+      ->capture_default_str();
+  app.add_option("--start-tow-s", o.start_tow_s,
+                 "GPS seconds of week of the flight's start (near 604800: a week rollover)")
+      ->capture_default_str();
   app.add_option("--out,-o", o.out_dir, "output directory (created if missing)")->required();
   try {
     app.parse(argc, argv);
