@@ -11,6 +11,8 @@ presets=("$@")
 jobs=$(nproc)
 for preset in "${presets[@]}"; do
   echo "== ${preset}: configure, build, test"
+  # Under ASan the daemon is slower: 30 power cuts instead of 100 (the debug pass runs 100).
+  if [ "${preset}" = sanitize ]; then export GEOREF_POWER_CUTS=${GEOREF_POWER_CUTS:-30}; fi
   cmake --preset "${preset}" >/dev/null
   cmake --build --preset "${preset}" -j "${jobs}"
   ctest --preset "${preset}" -j "${jobs}"
