@@ -457,6 +457,8 @@ struct Daemon::State final : core::EoSink {
                            config.calibration_text);
     }
     recorder.append_note(now_mono, kNoteStart, "georefd start");
+    // On disk before any input: a recording cut right after start still names its configuration.
+    recorder.flush(now_mono);
     return true;
   }
 
