@@ -98,6 +98,11 @@ else()
 endif()
 add_subdirectory(hal)
 add_subdirectory(sim)
-add_subdirectory(host)
+# The host's tests are long to build (Eigen, CHOLMOD) and run under ASan; the sanitize preset
+# leaves them to the debug pass.
+option(GEOREF_BUILD_HOST_TESTS "Build the host calibration tests" ON)
+if(GEOREF_BUILD_HOST_TESTS)
+  add_subdirectory(host)
+endif()
 add_subdirectory(daemon)
 add_subdirectory(player)
