@@ -13,3 +13,14 @@ foreach(part bundle project calibration)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake)
   endif()
 endforeach()
+
+# The host's numerical libraries are optimised in Debug builds too (-O2 with the debug info and
+# assertions kept): Eigen's fixed-size kernels are ~30x slower at -O0, which made the adjustment
+# tests (Monte Carlo, simulated blocks) take minutes instead of seconds.
+if(CMAKE_BUILD_TYPE STREQUAL "Debug")
+  foreach(target georef_host_bundle georef_host_project georef_host_calibration)
+    if(TARGET ${target})
+      target_compile_options(${target} PRIVATE -O2)
+    endif()
+  endforeach()
+endif()

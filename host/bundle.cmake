@@ -8,6 +8,7 @@ find_library(GEOREF_SUITESPARSECONFIG_LIBRARY suitesparseconfig REQUIRED)
 
 add_library(georef_host_bundle STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/src/bundle/pose.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/bundle/navigation.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/bundle/problem.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/bundle/forward_intersection.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/bundle/diagnostics.cpp

@@ -26,7 +26,8 @@ georef_warnings(georef-replay-sample)
 find_package(CLI11 REQUIRED)
 add_executable(georef georef/main.cpp georef/decode_command.cpp georef/replay_command.cpp
                       georef/simulate_command.cpp georef/at_command.cpp
-                      georef/calibrate_command.cpp georef/evaluate_command.cpp)
+                      georef/calibrate_command.cpp georef/evaluate_command.cpp
+                      georef/experiment_command.cpp)
 target_include_directories(georef PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(georef PRIVATE georef_core georef_recording_replay georef_eo_io georef_daemon_config
                                      georef_tools_common

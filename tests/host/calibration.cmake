@@ -10,6 +10,11 @@ foreach(source IN LISTS GEOREF_HOST_CALIBRATION_TESTS)
   georef_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS host TIMEOUT 300)
 endforeach()
+# The experiment test reads the bundled plan (data/plans/).
+if(TARGET test_calibration_experiment)
+  target_compile_definitions(test_calibration_experiment
+                             PRIVATE GEOREF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
 
 # The commands end to end: good runs, bad inputs (one-line errors, nothing written).
 add_test(NAME calibration.cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report/check_cli.sh
@@ -20,3 +25,34 @@ add_test(NAME calibration.report_chromium COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/re
          $<TARGET_FILE:georef> ${CMAKE_CURRENT_BINARY_DIR}/calibration-report report)
 set_tests_properties(calibration.report_chromium PROPERTIES LABELS host TIMEOUT 300
                      SKIP_RETURN_CODE 77)
+
+# two-step-corr alone on 144 / 10,000 / 100,000 synthetic images (prints figures; not a test).
+if(GEOREF_BUILD_BENCHMARKS)
+  add_executable(bench_two_step_corr ${CMAKE_CURRENT_SOURCE_DIR}/bench_two_step_corr.cpp)
+  target_link_libraries(bench_two_step_corr PRIVATE georef_host_calibration)
+  target_include_directories(bench_two_step_corr PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  georef_warnings(bench_two_step_corr)
+endif()
+
+# The one-step calibration against Ceres Solver on the simulator's presets (pavia, block2000,
+# block10000; prints figures, docs/performance.md). Needs Ceres, like bench_bundle.
+if(GEOREF_BUILD_BENCHMARKS)
+  find_package(Ceres QUIET)
+endif()
+if(GEOREF_BUILD_BENCHMARKS AND Ceres_FOUND)
+  add_executable(bench_one_step ${CMAKE_CURRENT_SOURCE_DIR}/bench_one_step.cpp)
+  target_link_libraries(bench_one_step PRIVATE georef_host_calibration Ceres::ceres)
+  target_include_directories(bench_one_step PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  georef_warnings(bench_one_step)
+  # pavia, georef and Ceres must start from the same problem and agree: keeps it from rotting.
+  add_test(NAME bench.one_step_smoke COMMAND bench_one_step --smoke)
+  set_tests_properties(bench.one_step_smoke PROPERTIES LABELS bench TIMEOUT 300)
+elseif(GEOREF_BUILD_BENCHMARKS)
+  message(STATUS "host: Ceres not found (libceres-dev), bench_one_step not built")
+endif()
+
+# `georef experiment` end to end: outputs, the row equal to `georef calibrate`, bad plans.
+add_test(NAME calibration.experiment_cli
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report/check_experiment.sh $<TARGET_FILE:georef>
+                 ${CMAKE_CURRENT_BINARY_DIR}/calibration-experiment)
+set_tests_properties(calibration.experiment_cli PROPERTIES LABELS host TIMEOUT 300)

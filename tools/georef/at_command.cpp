@@ -1,13 +1,16 @@
 #include "georef/at_command.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "georef/core/units.hpp"
 #include "georef/host/calibration/at.hpp"
+#include "georef/host/calibration/data_snooping.hpp"
 #include "georef/host/calibration/report.hpp"
 #include "georef/host/project/atomic_write.hpp"
 
@@ -26,6 +29,8 @@ struct AtCommandOptions {
   std::vector<double> boresight_deg;
   bool force = false;
   bool quiet = false;
+  bool snoop = false;
+  double snoop_critical = hc::kDefaultCriticalW;  // given: implies snoop
 };
 
 int run_at_command(const AtCommandOptions& o) {
@@ -45,6 +50,12 @@ int run_at_command(const AtCommandOptions& o) {
                            core::deg_to_rad(o.boresight_deg[1]),
                            core::deg_to_rad(o.boresight_deg[2])};
     }
+    if (!std::isfinite(o.snoop_critical) || o.snoop_critical <= 0.0) {
+      char value[32];
+      std::snprintf(value, sizeof value, "%g", o.snoop_critical);
+      throw hp::ProjectError(std::string("--snoop-critical: '") + value +
+                             "', expected a critical |w| > 0 (e.g. 3.29)");
+    }
   } catch (const hp::ProjectError& e) {
     std::fprintf(stderr, "%s: %s\n", me, e.what());
     return 2;
@@ -61,7 +72,8 @@ int run_at_command(const AtCommandOptions& o) {
     hc::AtOptions at_options;
     at_options.nominal_mount = nominal;
     host::bundle::Options solver;
-    if (!o.quiet) {
+    // With --snoop one line per AT run (below) instead of one per Gauss-Newton step.
+    if (!o.quiet && !o.snoop) {
       solver.on_iteration = [](const host::bundle::IterationInfo& it) {
         std::printf(
             "  iteration %2d: cost %.6g (%+.2e), max update %.3g m, %.3g mgon, lambda %g%s, "
@@ -71,15 +83,44 @@ int run_at_command(const AtCommandOptions& o) {
             it.seconds);
       };
     }
-    const hc::AtResult r = hc::run_at(p, at_options, solver);
+    hc::SnoopingOptions snooping;
+    snooping.critical_w = o.snoop_critical;
+    const auto progress = [&](const hc::SnoopingIteration& it) {
+      if (o.quiet) return;
+      std::printf(
+          "  snooping %2d: sigma0 %.3f um, %zu tested, %zu untestable, %zu |w| > %.2f, max |w| "
+          "%.2f (%s), %zu rejected, %.3f s\n",
+          it.iteration, it.sigma0_um, it.tested, it.untestable, it.above_critical,
+          snooping.critical_w, it.max_abs_w, it.worst.c_str(), it.rejected, it.seconds);
+    };
+    std::optional<hc::SnoopingResult> snooped;
+    std::optional<hc::AtResult> plain;
+    if (o.snoop) {
+      snooped.emplace(hc::snoop(p, at_options, solver, snooping, progress));
+    } else {
+      plain.emplace(hc::run_at(p, at_options, solver));
+    }
+    const hc::AtResult& r = snooped ? snooped->at : *plain;
     const auto t1 = std::chrono::steady_clock::now();
     const std::string out = o.out.empty() ? (std::filesystem::path(o.dir) / "at").string() : o.out;
     hp::write_folder_atomically(out, o.force, [&](const std::filesystem::path& tmp) {
       hp::write_eo_csv(tmp / "eo.csv", r.eo);
       hp::write_checkpoints_csv(tmp / "checkpoints.csv", r.checkpoints);
       hp::write_summary_json(tmp / "summary.json", r.summary);
+      if (snooped) {
+        hc::write_rejected_csv(tmp / "rejected.csv", snooped->rejections);
+        hc::write_untestable_csv(tmp / "untestable.csv", snooped->untestable);
+      }
     });
     for (const std::string& w : r.at.warnings) std::printf("warning: %s\n", w.c_str());
+    if (snooped) {
+      std::printf(
+          "data snooping: %d rounds, rejected %zu image points and %zu control points (now check "
+          "points), %zu components untestable (r < %.2f), final max |w| %.2f%s\n",
+          snooped->iterations, snooped->rejected_image_points, snooped->rejected_control_points,
+          snooped->untestable.size(), snooping.min_redundancy, snooped->max_abs_w,
+          snooped->converged ? "" : " (stopped: iteration limit)");
+    }
     std::printf("AT: %s\n", r.solution.message.c_str());
     std::printf(
         "  %zu images, %zu image points, %zu control points, %zu check points; sigma0 %.3f um "
@@ -106,8 +147,9 @@ void add_at_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "at",
       "Ground-controlled aerial triangulation of a project folder (docs/calibration.md): writes "
-      "eo.csv, checkpoints.csv and summary.json into --out. Exit 0 ok, 1 failure (bad input, "
-      "rank deficiency, no convergence, write error), 2 usage.");
+      "eo.csv, checkpoints.csv and summary.json into --out (with --snoop also rejected.csv and "
+      "untestable.csv, docs/data-snooping.md). Exit 0 ok, 1 failure (bad input, rank "
+      "deficiency, no convergence, write error), 2 usage.");
   cmd->add_option("DIR", o->dir, "the project folder")->required();
   cmd->add_option("--out,-o", o->out, "output folder (default DIR/at; must not exist or be empty)");
   cmd->add_option("--strips", o->strips, "only these strips, e.g. 1,3-5");
@@ -117,9 +159,18 @@ void add_at_command(CLI::App& app) {
   cmd->add_option("--boresight-deg", o->boresight_deg,
                   "nominal boresight omega,phi,kappa for the initial poses (default 180,0,180)")
       ->delimiter(',');
+  cmd->add_flag("--snoop", o->snoop,
+                "data snooping: reject image points and control points by Baarda's w-test, "
+                "iterated; the results are the cleaned block's");
+  CLI::Option* critical = cmd->add_option("--snoop-critical", o->snoop_critical,
+                                          "critical |w| (default 3.29: alpha 0.001 two-sided); "
+                                          "implies --snoop");
   cmd->add_flag("--force", o->force, "replace a non-empty --out folder");
   cmd->add_flag("--quiet,-q", o->quiet, "no per-iteration progress");
-  cmd->callback([o]() { throw CLI::RuntimeError(run_at_command(*o)); });
+  cmd->callback([o, critical]() {
+    if (critical->count() > 0) o->snoop = true;
+    throw CLI::RuntimeError(run_at_command(*o));
+  });
 }
 
 }  // namespace georef::tools

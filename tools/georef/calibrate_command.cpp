@@ -1,6 +1,8 @@
 #include "georef/calibrate_command.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -9,6 +11,7 @@
 #include "georef/core/units.hpp"
 #include "georef/host/calibration/at.hpp"
 #include "georef/host/calibration/evaluate.hpp"
+#include "georef/host/calibration/methods.hpp"
 #include "georef/host/calibration/report.hpp"
 #include "georef/host/calibration/two_step.hpp"
 #include "georef/host/project/atomic_write.hpp"
@@ -28,36 +31,118 @@ struct CalibrateOptions {
   std::string images;
   std::string control;
   std::vector<double> boresight_deg;
+  std::vector<double> nav_position_sigma_m;
+  std::vector<double> nav_attitude_sigma_mgon;
+  bool no_row_sigmas = false;
+  double correlation_s = 600.0;
+  double max_gap_s = 0.0;  // 0: no gap limit
+  bool sync_offset = false;
+  std::string strip_drift = "none";
+  std::vector<double> lever_prior_m;
+  double lever_prior_sigma_m = 0.01;
+  std::string self_calibrate;
   bool force = false;
   bool quiet = false;
 };
+
+// The method options of the command line; ProjectError (usage, exit 2) on a bad value.
+hc::MethodOptions method_options(const CalibrateOptions& o, std::string* method) {
+  hc::MethodOptions m;
+  *method = o.method;
+  if (o.method == "two-step" && o.weights == "full") {
+    *method = "two-step-full";
+  } else if (o.weights != "diagonal" && o.weights != "full") {
+    throw hp::ProjectError("--weights: '" + o.weights + "', expected diagonal or full");
+  }
+  if (*method == "at" || std::find(hc::method_names().begin(), hc::method_names().end(), *method) ==
+                             hc::method_names().end()) {
+    throw hp::ProjectError("--method: '" + o.method +
+                           "', expected two-step, one-step, one-step-corr or two-step-corr");
+  }
+  if (!o.boresight_deg.empty()) {
+    if (o.boresight_deg.size() != 3) {
+      throw hp::ProjectError("--boresight-deg: expected OMEGA,PHI,KAPPA in degrees");
+    }
+    m.nominal_mount.boresight = {core::deg_to_rad(o.boresight_deg[0]),
+                                 core::deg_to_rad(o.boresight_deg[1]),
+                                 core::deg_to_rad(o.boresight_deg[2])};
+  }
+  if (!o.nav_position_sigma_m.empty()) {
+    if (o.nav_position_sigma_m.size() != 3) {
+      throw hp::ProjectError("--nav-position-sigma-m: expected E,N,U in metres");
+    }
+    for (int k = 0; k < 3; ++k) m.navigation.sigma[k] = o.nav_position_sigma_m[k];
+  }
+  if (!o.nav_attitude_sigma_mgon.empty()) {
+    if (o.nav_attitude_sigma_mgon.size() != 3) {
+      throw hp::ProjectError("--nav-attitude-sigma-mgon: expected R,P,H in mgon");
+    }
+    for (int k = 0; k < 3; ++k) {
+      m.navigation.sigma[3 + k] = core::mgon_to_rad(o.nav_attitude_sigma_mgon[k]);
+    }
+  }
+  m.navigation.row_sigmas = !o.no_row_sigmas;
+  if (o.max_gap_s < 0.0 || !std::isfinite(o.max_gap_s)) {
+    throw hp::ProjectError("--max-gap-s: expected a number of seconds > 0");
+  }
+  if (o.max_gap_s > 0.0) m.navigation.max_gap_s = o.max_gap_s;
+  if (const std::string bad = hc::check(m.navigation); !bad.empty()) {
+    throw hp::ProjectError("navigation model: " + bad);
+  }
+  if (!(o.correlation_s > 0.0) || !std::isfinite(o.correlation_s)) {
+    throw hp::ProjectError("--correlation-s: expected T > 0 (seconds)");
+  }
+  m.correlation_time_s = o.correlation_s;
+  m.sync_offset = o.sync_offset;
+  if (o.strip_drift == "shift") {
+    m.strip_drift = hc::StripDrift::shift;
+  } else if (o.strip_drift == "drift") {
+    m.strip_drift = hc::StripDrift::shift_and_drift;
+  } else if (o.strip_drift != "none") {
+    throw hp::ProjectError("--strip-drift: '" + o.strip_drift + "', expected none, shift or drift");
+  }
+  if (!o.self_calibrate.empty()) {
+    for (const std::string& name : hp::parse_id_list(o.self_calibrate, "--self-calibrate")) {
+      const auto& names = hc::interior_parameter_names();
+      const auto it = std::find(names.begin(), names.end(), name);
+      if (it == names.end()) {
+        throw hp::ProjectError("--self-calibrate: '" + name +
+                               "', expected some of focal,x0,y0,k1,k2,k3,p1,p2");
+      }
+      m.self_calibration[static_cast<std::size_t>(it - names.begin())] = true;
+    }
+  }
+  const bool further = o.sync_offset || o.strip_drift != "none" || !o.lever_prior_m.empty() ||
+                       !o.self_calibrate.empty();
+  if (further && *method != "one-step" && *method != "one-step-corr") {
+    throw hp::ProjectError(
+        "--sync-offset, --strip-drift, --lever-prior-m and --self-calibrate need --method "
+        "one-step or one-step-corr");
+  }
+  if (!o.lever_prior_m.empty()) {
+    if (o.lever_prior_m.size() != 3) {
+      throw hp::ProjectError("--lever-prior-m: expected X,Y,Z in metres (body frame)");
+    }
+    m.lever_prior_b_m = Eigen::Vector3d(o.lever_prior_m[0], o.lever_prior_m[1], o.lever_prior_m[2]);
+  }
+  if (!(o.lever_prior_sigma_m > 0.0) || !std::isfinite(o.lever_prior_sigma_m)) {
+    throw hp::ProjectError("--lever-prior-sigma-m: expected a sigma > 0 (metres)");
+  }
+  m.lever_prior_sigma_m = o.lever_prior_sigma_m;
+  return m;
+}
 
 int run_calibrate(const CalibrateOptions& o) {
   const char* me = "georef calibrate";
   std::vector<int> strips;
   std::vector<std::string> images, control;
-  core::CameraMount nominal;
-  hc::TwoStepOptions ts;
+  std::string method;
+  hc::MethodOptions mo;
   try {
-    if (o.method != "two-step") {
-      throw hp::ProjectError("--method: '" + o.method + "', expected two-step");
-    }
-    if (o.weights == "full") {
-      ts.weights = hc::TwoStepWeights::full;
-    } else if (o.weights != "diagonal") {
-      throw hp::ProjectError("--weights: '" + o.weights + "', expected diagonal or full");
-    }
+    mo = method_options(o, &method);
     if (!o.strips.empty()) strips = hp::parse_strip_list(o.strips, "--strips");
     if (!o.images.empty()) images = hp::parse_id_list(o.images, "--images");
     if (!o.control.empty()) control = hp::parse_id_list(o.control, "--control");
-    if (!o.boresight_deg.empty()) {
-      if (o.boresight_deg.size() != 3) {
-        throw hp::ProjectError("--boresight-deg: expected OMEGA,PHI,KAPPA in degrees");
-      }
-      nominal.boresight = {core::deg_to_rad(o.boresight_deg[0]),
-                           core::deg_to_rad(o.boresight_deg[1]),
-                           core::deg_to_rad(o.boresight_deg[2])};
-    }
   } catch (const hp::ProjectError& e) {
     std::fprintf(stderr, "%s: %s\n", me, e.what());
     return 2;
@@ -69,28 +154,21 @@ int run_calibrate(const CalibrateOptions& o) {
         hc::read_selected_project(o.dir, strips, images, control, &selection_error);
     if (!o.quiet) {
       for (const std::string& w : sp.selected.warnings) std::printf("warning: %s\n", w.c_str());
-    }
-    hc::AtOptions at_options;
-    at_options.nominal_mount = nominal;
-    host::bundle::Options solver;
-    if (!o.quiet) {
-      solver.on_iteration = [](const host::bundle::IterationInfo& it) {
+      mo.solver.on_iteration = [](const host::bundle::IterationInfo& it) {
         std::printf(
-            "  AT iteration %2d: cost %.6g (%+.2e), max update %.3g m, %.3g mgon, lambda %g%s\n",
+            "  iteration %2d: cost %.6g (%+.2e), max update %.3g m, %.3g mgon, lambda %g%s\n",
             it.iteration, it.cost, it.cost_change_rel, it.max_position_update_m,
             core::rad_to_mgon(it.max_angle_update_rad), it.lambda,
             it.accepted ? "" : " (rejected)");
       };
     }
-    const hc::AtResult at = hc::run_at(sp.selected, at_options, solver);
-    const auto t1 = std::chrono::steady_clock::now();
-    const hc::TwoStepResult t = hc::two_step(sp.selected, at, ts);
-    hp::Calibration cal = hc::to_calibration(sp.selected, at, t, nominal.boresight);
+    const hc::MethodRun run = hc::run_method(method, sp.selected, mo);
+    hp::Calibration cal = *run.calibration;
     cal.project = o.dir;
-    const auto t2 = std::chrono::steady_clock::now();
+    const auto t1 = std::chrono::steady_clock::now();
     // The seed's test: the calibration applied to the navigation of the whole block.
     const hc::Evaluation ev = hc::evaluate(sp.full, cal, cal.method);
-    const auto t3 = std::chrono::steady_clock::now();
+    const auto t2 = std::chrono::steady_clock::now();
 
     hc::ReportInput report;
     report.title = "georef calibrate: " + cal.method + " of " + o.dir;
@@ -98,44 +176,41 @@ int run_calibrate(const CalibrateOptions& o) {
     report.calibration = cal;
     report.summary = ev.summary;
     report.checkpoints = ev.checkpoints;
-    report.two_step = &t;
-    report.notes.push_back("AT: " + at.solution.message + "; sigma0 " +
-                           hc::format_fixed(at.solution.sigma0_um, 2) + " um, " +
-                           std::to_string(at.summary.images) + " images, " +
-                           std::to_string(at.summary.control_points) + " control points.");
-    report.notes.push_back(std::string("Two-step weights: ") + hc::to_string(t.weights) +
-                           "; variance factors (lever x y z, rotation x y z): " +
-                           hc::format_fixed(t.variance_factor[0], 2) + " " +
-                           hc::format_fixed(t.variance_factor[1], 2) + " " +
-                           hc::format_fixed(t.variance_factor[2], 2) + " " +
-                           hc::format_fixed(t.variance_factor[3], 2) + " " +
-                           hc::format_fixed(t.variance_factor[4], 2) + " " +
-                           hc::format_fixed(t.variance_factor[5], 2) + ".");
+    report.two_step = run.two_step.get();
+    report.notes.push_back(run.note + ".");
+    if (run.two_step) {
+      const hc::TwoStepResult& t = *run.two_step;
+      report.notes.push_back(std::string("Two-step weights: ") + hc::to_string(t.weights) +
+                             "; variance factors (lever x y z, rotation x y z): " +
+                             hc::format_fixed(t.variance_factor[0], 2) + " " +
+                             hc::format_fixed(t.variance_factor[1], 2) + " " +
+                             hc::format_fixed(t.variance_factor[2], 2) + " " +
+                             hc::format_fixed(t.variance_factor[3], 2) + " " +
+                             hc::format_fixed(t.variance_factor[4], 2) + " " +
+                             hc::format_fixed(t.variance_factor[5], 2) + ".");
+    }
     report.notes.push_back("Check points: the calibration applied to the navigation of all " +
                            std::to_string(sp.full.images.size()) +
                            " images, forward intersection.");
+    for (const std::string& w : run.warnings) report.notes.push_back("warning: " + w);
     for (const std::string& w : ev.warnings) report.notes.push_back("warning: " + w);
 
     const std::string out =
         o.out.empty() ? (std::filesystem::path(o.dir) / "calibration").string() : o.out;
     hp::write_folder_atomically(out, o.force, [&](const std::filesystem::path& tmp) {
       hp::write_calibration_json(tmp / "calibration.json", cal);
-      hp::write_eo_csv(tmp / "eo.csv", at.eo);
+      hp::write_eo_csv(tmp / "eo.csv", run.at->eo);
       hp::write_checkpoints_csv(tmp / "checkpoints.csv", ev.checkpoints);
       hp::write_summary_json(tmp / "summary.json", ev.summary);
       hp::write_file_atomically(tmp / "report.html", hc::format_report_html(report));
     });
-    for (const std::string& w : at.at.warnings) std::printf("warning: %s\n", w.c_str());
+    for (const std::string& w : run.warnings) std::printf("warning: %s\n", w.c_str());
     for (const std::string& w : ev.warnings) std::printf("warning: %s\n", w.c_str());
     const auto sec = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
-    std::printf("AT: %s; sigma0 %.3f um; %zu images, %zu control points (%.3f s)\n",
-                at.solution.message.c_str(), at.solution.sigma0_um, at.summary.images,
-                at.summary.control_points, sec(t0, t1));
-    std::printf("two-step (%s weights): %d iterations%s (%.3f s)\n", hc::to_string(t.weights),
-                t.iterations, t.converged ? "" : " (not converged)", sec(t1, t2));
+    std::printf("%s (%.3f s)\n", run.note.c_str(), sec(t0, t1));
     std::printf("%s", hc::format_calibration_text(cal).c_str());
     std::printf("evaluation on %zu images, %zu check points: sigma0 %.3f um (%.3f s)\n",
-                sp.full.images.size(), ev.checkpoints.size(), ev.sigma0_um, sec(t2, t3));
+                sp.full.images.size(), ev.checkpoints.size(), ev.sigma0_um, sec(t1, t2));
     std::printf("%s", hc::format_summary_table(ev.summary).c_str());
     std::printf("-> %s\n", out.c_str());
     return 0;
@@ -155,10 +230,14 @@ void add_calibrate_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "calibrate",
       "System calibration (boresight and lever arm) of a project folder (docs/calibration.md): "
-      "AT, two-step estimate, evaluation on the whole block; writes calibration.json, eo.csv, "
+      "the method on the selection, evaluation on the whole block; writes calibration.json, "
+      "eo.csv, "
       "checkpoints.csv, summary.json and report.html into --out. Exit 0 ok, 1 failure, 2 usage.");
   cmd->add_option("DIR", o->dir, "the project folder")->required();
-  cmd->add_option("--method", o->method, "two-step")->capture_default_str();
+  cmd->add_option("--method", o->method,
+                  "two-step (seed 2.3), one-step (seed 2.4), one-step-corr (one-step with "
+                  "time-correlated navigation errors) or two-step-corr (seed 2.5, whole block)")
+      ->capture_default_str();
   cmd->add_option("--weights", o->weights,
                   "two-step weights: diagonal (the seed's, EO correlations neglected) or full "
                   "(the AT's 6x6 EO covariances)")
@@ -173,6 +252,37 @@ void add_calibrate_command(CLI::App& app) {
          "--boresight-deg", o->boresight_deg,
          "nominal boresight omega,phi,kappa for the AT's initial poses (default 180,0,180)")
       ->delimiter(',');
+  cmd->add_option("--nav-position-sigma-m", o->nav_position_sigma_m,
+                  "navigation position sigmas E,N,U (m) where nav.csv has none (default "
+                  "0.06,0.06,0.10)")
+      ->delimiter(',');
+  cmd->add_option("--nav-attitude-sigma-mgon", o->nav_attitude_sigma_mgon,
+                  "navigation roll,pitch,heading sigmas (mgon) where nav.csv has none (default "
+                  "8,8,10)")
+      ->delimiter(',');
+  cmd->add_flag("--no-row-sigmas", o->no_row_sigmas,
+                "ignore nav.csv's per-row sigmas, use the --nav-* sigmas for every image");
+  cmd->add_option("--correlation-s", o->correlation_s,
+                  "T (s) of the navigation errors' correlation exp(-dt/T), -corr methods")
+      ->capture_default_str();
+  cmd->add_option("--max-gap-s", o->max_gap_s,
+                  "images further apart (s) are separate recordings, uncorrelated (default: none)");
+  cmd->add_flag("--sync-offset", o->sync_offset,
+                "one-step: estimate the exposure/navigation time offset (needs the velocity and "
+                "angular-rate columns of nav.csv)");
+  cmd->add_option("--strip-drift", o->strip_drift,
+                  "one-step: GNSS errors per strip: none, shift (3 per strip) or drift (shift + "
+                  "drift, 6 per strip)")
+      ->capture_default_str();
+  cmd->add_option("--lever-prior-m", o->lever_prior_m,
+                  "one-step: a measured lever arm X,Y,Z (m, body frame) as a pseudo-observation")
+      ->delimiter(',');
+  cmd->add_option("--lever-prior-sigma-m", o->lever_prior_sigma_m, "its sigma (m, per axis)")
+      ->capture_default_str();
+  cmd->add_option("--self-calibrate", o->self_calibrate,
+                  "one-step: estimate these interior parameters too, e.g. focal,x0,y0 (of "
+                  "focal,x0,y0,k1,k2,k3,p1,p2); reported in calibration.json's parameters with "
+                  "the focal / lever-z correlation");
   cmd->add_flag("--force", o->force, "replace a non-empty --out folder");
   cmd->add_flag("--quiet,-q", o->quiet, "no per-iteration progress");
   cmd->callback([o]() { throw CLI::RuntimeError(run_calibrate(*o)); });

@@ -6,6 +6,7 @@
 #include "georef/calibrate_command.hpp"
 #include "georef/decode_command.hpp"
 #include "georef/evaluate_command.hpp"
+#include "georef/experiment_command.hpp"
 #include "georef/replay_command.hpp"
 #include "georef/simulate_command.hpp"
 
@@ -19,6 +20,7 @@ int main(int argc, char** argv) {
   georef::tools::add_at_command(app);
   georef::tools::add_calibrate_command(app);
   georef::tools::add_evaluate_command(app);
+  georef::tools::add_experiment_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

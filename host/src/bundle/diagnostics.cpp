@@ -82,6 +82,11 @@ std::vector<Diagnostic> diagnose(const Problem& problem) {
   for (const ControlObservation& c : problem.control_points()) control[c.point] = &c;
   std::vector<bool> has_prior(n_images, false);
   for (const PosePriorObservation& p : problem.pose_priors()) has_prior[p.image] = true;
+  // A navigation observation holds an image like a pose prior (through the mount, which the
+  // navigation of the other images determines).
+  for (const NavigationObservation& n : problem.navigation_observations()) {
+    has_prior[n.image] = true;
+  }
 
   // Points: a tie point needs two rays; a control point one ray and some control, or none and
   // full control (then it is inert).
@@ -133,6 +138,7 @@ std::vector<Diagnostic> diagnose(const Problem& problem) {
   }
   for (int p = 0; p < parts; ++p) {
     if (priors_in_part[p] >= 2) continue;  // two poses fix position, attitude and scale
+    if (priors_in_part[p] == 1 && images_in_part[p] == 1) continue;  // a lone image, held
     const std::string who = part_name(p, parts, images_in_part[p]);
     const std::string where =
         parts > 1 ? " (the block falls apart into " + std::to_string(parts) +

@@ -68,6 +68,7 @@ std::uint32_t Problem::add_image(std::string_view name, const Pose& initial) {
   image_by_name_.emplace(std::string(name), index);
   initial_poses_.push_back(initial);
   prior_of_image_.push_back(-1);
+  navigation_of_image_.push_back(-1);
   return index;
 }
 
@@ -162,6 +163,107 @@ void Problem::add_pose_prior(std::string_view image, const Pose& observed,
   if (prior_of_image_[i] >= 0) fail("pose prior " + quoted(image) + ": added twice");
   prior_of_image_[i] = static_cast<std::int32_t>(pose_priors_.size());
   pose_priors_.push_back({i, observed, W});
+}
+
+void Problem::add_mount(const Mount& initial) {
+  if (has_mount_) fail("mount: added twice");
+  if (!navigation_.empty()) fail("mount: must be added before the navigation observations");
+  if (!finite(initial.lever_b) || initial.lever_b.cwiseAbs().maxCoeff() > 100.0) {
+    fail("mount: lever_b must be finite and within +-100 m");
+  }
+  if (!is_rotation(initial.R_b_c)) fail("mount: R_b_c is not a rotation");
+  has_mount_ = true;
+  initial_mount_ = initial;
+}
+
+void Problem::add_sync_offset(double initial_s) {
+  if (!has_mount_) fail("sync offset: add the mount first");
+  if (has_sync_offset_) fail("sync offset: added twice");
+  if (!navigation_.empty()) fail("sync offset: must be added before the navigation observations");
+  if (!(std::abs(initial_s) <= 1.0)) fail("sync offset: initial value must be within +-1 s");
+  has_sync_offset_ = true;
+  initial_sync_offset_s_ = initial_s;
+}
+
+std::uint32_t Problem::add_strip_drift(std::string_view name, double t_ref_s, bool drift) {
+  const std::string what = "strip drift " + quoted(name);
+  if (!has_mount_) fail(what + ": add the mount first");
+  if (!navigation_.empty()) fail(what + ": must be added before the navigation observations");
+  if (!std::isfinite(t_ref_s)) fail(what + ": non-finite t_ref_s");
+  for (const StripDrift& s : strip_drifts_) {
+    if (s.name == name) fail(what + ": added twice");
+  }
+  strip_drifts_.push_back({std::string(name), t_ref_s, drift});
+  return static_cast<std::uint32_t>(strip_drifts_.size() - 1);
+}
+
+void Problem::add_mount_prior(const Mount& observed, const Vector6d& sigma) {
+  if (!has_mount_) fail("mount prior: add the mount first");
+  if (mount_prior_) fail("mount prior: added twice");
+  if (!finite(observed.lever_b)) fail("mount prior: non-finite lever_b");
+  if (!is_rotation(observed.R_b_c)) fail("mount prior: R_b_c is not a rotation");
+  MountPrior p;
+  p.observed = observed;
+  for (int k = 0; k < 6; ++k) {
+    if (!(sigma(k) > 0.0)) fail("mount prior: sigmas must be > 0 (+inf for a free component)");
+    p.inv_sigma(k) = std::isinf(sigma(k)) ? 0.0 : 1.0 / sigma(k);
+  }
+  mount_prior_ = p;
+}
+
+void Problem::add_interior_unknowns(const std::array<bool, 8>& estimated) {
+  if (has_interior_unknowns_) fail("interior unknowns: added twice");
+  bool any = false;
+  for (bool e : estimated) any = any || e;
+  if (!any) fail("interior unknowns: none flagged");
+  interior_unknowns_ = estimated;
+  has_interior_unknowns_ = true;
+}
+
+void Problem::add_navigation_observation(std::string_view image, const NavigationFix& fix,
+                                         const Vector6d& sigma, std::string_view previous_image,
+                                         double rho, const NavigationExtras& extras) {
+  const std::uint32_t i = existing_image(image, "navigation observation");
+  const std::string what = "navigation observation " + quoted(image);
+  if (!has_mount_) fail(what + ": add the mount first");
+  if (navigation_of_image_[i] >= 0) fail(what + ": added twice");
+  if (!finite(fix.p_imu_L)) fail(what + ": non-finite p_imu_L");
+  if (!std::isfinite(fix.rph.roll_rad) || !std::isfinite(fix.rph.pitch_rad) ||
+      !std::isfinite(fix.rph.heading_rad)) {
+    fail(what + ": non-finite attitude");
+  }
+  if (!is_rotation(fix.R_L_n)) fail(what + ": R_L_n is not a rotation");
+  if (!finite(sigma) || !(sigma.minCoeff() > 0.0)) fail(what + ": sigmas must be finite and > 0");
+  NavigationObservation n;
+  n.image = i;
+  n.fix = fix;
+  n.inv_sigma = sigma.cwiseInverse();
+  if (has_sync_offset_) {
+    if (!extras.rate) fail(what + ": the sync offset needs the navigation's velocity and rates");
+    if (!finite(*extras.rate)) fail(what + ": non-finite rates");
+    n.rate = *extras.rate;
+  }
+  if (extras.strip >= 0) {
+    if (static_cast<std::size_t>(extras.strip) >= strip_drifts_.size()) {
+      fail(what + ": unknown strip-drift block " + std::to_string(extras.strip));
+    }
+    if (!std::isfinite(extras.time_s)) fail(what + ": non-finite time_s");
+    n.strip = extras.strip;
+    n.strip_dt_s = extras.time_s - strip_drifts_[static_cast<std::size_t>(extras.strip)].t_ref_s;
+  }
+  if (!previous_image.empty()) {
+    const std::uint32_t p = existing_image(previous_image, "navigation observation (previous)");
+    if (navigation_of_image_[p] < 0) {
+      fail(what + ": previous image " + quoted(previous_image) + " has no navigation observation");
+    }
+    if (p == i) fail(what + ": its own previous image");
+    if (!(rho >= 0.0 && rho < 1.0)) fail(what + ": rho must be in [0, 1)");
+    n.previous = navigation_of_image_[p];
+    n.rho = rho;
+    n.scale = 1.0 / std::sqrt(1.0 - rho * rho);
+  }
+  navigation_of_image_[i] = static_cast<std::int32_t>(navigation_.size());
+  navigation_.push_back(n);
 }
 
 void Problem::set_point_initial(std::string_view point, const Eigen::Vector3d& p_L) {

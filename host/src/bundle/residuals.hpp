@@ -11,7 +11,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 
+#include "georef/host/bundle/navigation.hpp"
 #include "georef/host/bundle/pose.hpp"
 #include "georef/host/camera_model.hpp"
 
@@ -24,16 +26,19 @@ inline Eigen::Matrix3d skew(const Eigen::Vector3d& w) {
 }
 
 /// Image observation: e (2) = (project_mm(io, R_L_c, p_c_L, p_L) - xy_obs_mm) / sigma_mm.
-/// Parameter blocks: pose of the image (6), point (3).
+/// Parameter blocks: pose of the image (6), point (3), and with self-calibration the interior
+/// orientation (8: [focal, x0, y0 (mm), k1, k2, k3, p1, p2] of camera_model.hpp), J_io filled when
+/// `interior` is true.
 struct ImageObservationResidual {
   Eigen::Vector2d e;
   Eigen::Matrix<double, 2, 6> J_pose;
   Eigen::Matrix<double, 2, 3> J_point;
+  Eigen::Matrix<double, 2, 8> J_io;
 
   /// Returns false when the point is not in front of the camera (v_c.z >= 0): no valid residual.
   template <bool kJacobians>
   bool evaluate(const InteriorOrientation& io, const Pose& pose, const Eigen::Vector3d& p_L,
-                const Eigen::Vector2d& xy_obs_mm, double inv_sigma_mm) {
+                const Eigen::Vector2d& xy_obs_mm, double inv_sigma_mm, bool interior = false) {
     const Eigen::Vector3d v_c = pose.R_L_c.transpose() * (p_L - pose.p_c_L);
     if (!(v_c.z() < 0.0)) return false;
     const double f = io.focal_mm;
@@ -65,6 +70,19 @@ struct ImageObservationResidual {
       J_point = J_vc * pose.R_L_c.transpose();
       J_pose.leftCols<3>() = -J_point;
       J_pose.rightCols<3>() = J_vc * skew(v_c);
+      if (interior) {
+        // u, v scale with f: d/df = D (u, v) / f; the principal point shifts the measurement;
+        // the distortion terms are linear in their coefficients (camera_model.hpp).
+        const double r2 = u * u + v * v;
+        J_io.col(0) = inv_sigma_mm * (D * Eigen::Vector2d(u, v)) / f;
+        J_io.col(1) = Eigen::Vector2d(inv_sigma_mm, 0.0);
+        J_io.col(2) = Eigen::Vector2d(0.0, inv_sigma_mm);
+        J_io.col(3) = inv_sigma_mm * r2 * Eigen::Vector2d(u, v);
+        J_io.col(4) = J_io.col(3) * r2;
+        J_io.col(5) = J_io.col(4) * r2;
+        J_io.col(6) = inv_sigma_mm * Eigen::Vector2d(r2 + 2.0 * u * u, 2.0 * u * v);
+        J_io.col(7) = inv_sigma_mm * Eigen::Vector2d(2.0 * u * v, r2 + 2.0 * v * v);
+      }
     }
     return true;
   }
@@ -102,6 +120,51 @@ struct PosePriorResidual {
     Matrix6d J = Matrix6d::Identity();
     J.bottomRightCorner<3, 3>() = right_jacobian_inverse(d.tail<3>());
     J_pose = sqrt_weight * J;
+  }
+};
+
+/// Navigation observation k (navigation.hpp), whitened along its Gauss-Markov chain:
+///   e (6) = scale * (diag(w_k) eps'_k - rho diag(w_p) eps'_p),
+///   eps' = eps - dt_sync * rate - [shift_s + drift_s * (t - t_ref_s); 0]
+/// p the previous observation of the chain (without one: e = diag(w_k) eps'_k), w = 1 / sigma,
+/// dt_sync the sync offset, s the image's strip-drift block (problem.hpp). Parameter blocks, up
+/// to six, listed in `block` with their Jacobians: pose of image k, pose of image p, mount,
+/// timing (the sync offset is its first component), strip of k, strip of p (one entry when the
+/// same). The solver fills it (solver.cpp: it knows the block numbering).
+struct NavigationResidual {
+  Vector6d e = Vector6d::Zero();
+  int blocks = 0;
+  std::uint32_t block[6] = {};
+  Matrix6d J[6];
+
+  void clear() {
+    e.setZero();
+    blocks = 0;
+  }
+  void add(std::uint32_t b, const Matrix6d& J_b) {
+    for (int i = 0; i < blocks; ++i) {
+      if (block[i] == b) {
+        J[i] += J_b;
+        return;
+      }
+    }
+    block[blocks] = b;
+    J[blocks++] = J_b;
+  }
+};
+
+/// Mount prior: e (6) = W [lever_b - lever_obs; log(R_obs^T R_b_c)]. Parameter block: mount (6).
+struct MountPriorResidual {
+  Vector6d e;
+  Matrix6d J_mount;
+  void evaluate(const Mount& mount, const Mount& observed, const Vector6d& inv_sigma) {
+    Vector6d d;
+    d.head<3>() = mount.lever_b - observed.lever_b;
+    d.tail<3>() = rotation_log(observed.R_b_c.transpose() * mount.R_b_c);
+    e = inv_sigma.asDiagonal() * d;
+    Matrix6d J = Matrix6d::Identity();
+    J.bottomRightCorner<3, 3>() = right_jacobian_inverse(d.tail<3>());
+    J_mount = inv_sigma.asDiagonal() * J;
   }
 };
 

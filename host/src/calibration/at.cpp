@@ -222,6 +222,10 @@ AtResult run_at(const hp::Project& project, const AtOptions& options,
                 const bundle::Options& solver) {
   AtProblem at = build_at_problem(project, options);
   bundle::Solution solution = bundle::solve(at.problem, solver);
+  return at_result(project, std::move(at), std::move(solution));
+}
+
+AtResult at_result(const hp::Project& project, AtProblem at, bundle::Solution solution) {
   if (!solution.ok()) throw CalibrationError("AT failed: " + solution.message);
   AtResult r{std::move(at), std::move(solution), {}, {}, {}};
   const bundle::Solution& s = r.solution;

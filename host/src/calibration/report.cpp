@@ -117,19 +117,18 @@ std::pair<Axis, Axis> plan_axes(const Bounds& b, double width, double height, do
   return {ax, ay};
 }
 
-void block_plot(std::ostringstream& o, const hp::Project& p) {
+// The block's SVG; false (nothing written) when there is nothing to plot.
+bool block_svg(std::ostringstream& o, const hp::Project& p, const std::string& id) {
   Bounds b;
   for (std::size_t i = 0; i < p.images.size(); ++i) {
     const Eigen::Vector3d q = p.imu_L(i);
     b.add(q.x(), q.y());
   }
   for (const hp::GroundPoint& g : p.ground_points) b.add(g.p_L.x(), g.p_L.y());
-  if (b.empty()) return;
+  if (b.empty()) return false;
   const double W = 760, H = 560;
   const auto [ax, ay] = plan_axes(b, W, H, 30);
-  o << "<h2>The block</h2>\n<p>Image centres (navigation, blue), control points (red squares), "
-       "check points (green circles), in the local frame L (x east, y north).</p>\n";
-  o << "<svg id=\"block\" class=\"plot\" width=\"" << W << "\" height=\"" << H
+  o << "<svg id=\"" << esc(id) << "\" class=\"plot\" width=\"" << W << "\" height=\"" << H
     << "\" viewBox=\"0 0 " << W << " " << H << "\" xmlns=\"http://www.w3.org/2000/svg\">\n";
   o << "<rect x=\"0\" y=\"0\" width=\"" << W << "\" height=\"" << H
     << "\" fill=\"#fafafa\" stroke=\"#ccc\"/>\n";
@@ -160,6 +159,15 @@ void block_plot(std::ostringstream& o, const hp::Project& p) {
     }
   }
   o << "</svg>\n";
+  return true;
+}
+
+void block_plot(std::ostringstream& o, const hp::Project& p) {
+  std::ostringstream svg;
+  if (!block_svg(svg, p, "block")) return;
+  o << "<h2>The block</h2>\n<p>Image centres (navigation, blue), control points (red squares), "
+       "check points (green circles), in the local frame L (x east, y north).</p>\n";
+  o << svg.str();
 }
 
 void residual_plot(std::ostringstream& o, const std::vector<hp::CheckpointRow>& rows) {
@@ -248,14 +256,35 @@ void discrepancy_plot(std::ostringstream& o, const TwoStepResult& t) {
 
 }  // namespace
 
-std::string format_report_html(const ReportInput& in) {
+std::string html_escape(const std::string& text) {
+  return esc(text);
+}
+
+std::string html_page_begin(const std::string& title, const std::string& extra_css) {
   std::ostringstream o;
   o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>"
-    << esc(in.title) << "</title>\n<style>\n"
+    << esc(title) << "</title>\n<style>\n"
     << "body{font-family:sans-serif;margin:2em;max-width:64em;color:#222}\n"
     << "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:2px "
        "8px;text-align:right}th{background:#eee}td.l,th.l{text-align:left}\n"
-    << "svg.plot{display:block;margin:1em 0}\n</style>\n</head>\n<body>\n";
+    << "svg.plot{display:block;margin:1em 0}\n"
+    << extra_css << "</style>\n</head>\n<body>\n";
+  return o.str();
+}
+
+std::string html_page_end() {
+  return "<p class=\"footer\">georef 0.1.0</p>\n</body>\n</html>\n";
+}
+
+std::string format_block_svg(const hp::Project& project, const std::string& id) {
+  std::ostringstream o;
+  block_svg(o, project, id);
+  return o.str();
+}
+
+std::string format_report_html(const ReportInput& in) {
+  std::ostringstream o;
+  o << html_page_begin(in.title);
   o << "<h1>" << esc(in.title) << "</h1>\n";
   for (const std::string& n : in.notes) o << "<p class=\"note\">" << esc(n) << "</p>\n";
 
@@ -319,7 +348,7 @@ std::string format_report_html(const ReportInput& in) {
   if (in.project != nullptr) block_plot(o, *in.project);
   residual_plot(o, in.checkpoints);
   if (in.two_step != nullptr) discrepancy_plot(o, *in.two_step);
-  o << "<p class=\"footer\">georef 0.1.0</p>\n</body>\n</html>\n";
+  o << html_page_end();
   return o.str();
 }
 

@@ -55,6 +55,38 @@ grep -q "converged" "$W/at.log" || fail "at: no stop reason"
 grep -q "^all " "$W/ev.log" || fail "evaluate: no table"
 for f in eo.csv checkpoints.csv summary.json report.html; do [ -s "$W/ev/$f" ] || fail "evaluate: no $f"; done
 
+# The other methods: each writes its calibration.json with its method name and its sigmas.
+for m in one-step one-step-corr two-step-corr; do
+  "$G" calibrate "$W/sim" --method $m --out "$W/cal-$m" -q > "$W/cal-$m.log" 2>&1 || { cat "$W/cal-$m.log"; fail "calibrate $m"; }
+  grep -q "\"method\": \"$m\"" "$W/cal-$m/calibration.json" || fail "$m: method not in calibration.json"
+  grep -q "boresight_sigma_mgon" "$W/cal-$m/calibration.json" || fail "$m: no sigmas"
+done
+"$G" calibrate "$W/sim" --method one-step --sync-offset --lever-prior-m -0.187,-0.05,0.275 \
+    --out "$W/cal-sync" -q > "$W/cal-sync.log" 2>&1 || { cat "$W/cal-sync.log"; fail "calibrate --sync-offset"; }
+grep -q '"sync_offset"' "$W/cal-sync/calibration.json" || fail "no sync_offset in calibration.json"
+"$G" calibrate "$W/sim" --method two-step --sync-offset -q --out "$W/x" 2> "$W/usage2.err"
+[ $? -eq 2 ] && [ "$(wc -l < "$W/usage2.err")" -eq 1 ] && [ ! -e "$W/x" ] || fail "--sync-offset with two-step: not a usage error"
+"$G" calibrate "$W/sim" --method bogus -q --out "$W/x" 2> /dev/null; [ $? -eq 2 ] || fail "bad --method: exit"
+
+# Data snooping on a block with 1 % blunders: the result files plus rejected.csv and
+# untestable.csv, one progress line per test round, a summary line; a bad critical value is usage.
+"$G" simulate --preset pavia --out "$W/blunders" --nav-correlation-s 0.001 --blunders 0.01 \
+    > /dev/null || fail "simulate --blunders"
+"$G" at "$W/blunders" --snoop --out "$W/snoop" > "$W/snoop.log" 2>&1 || { cat "$W/snoop.log"; fail "at --snoop"; }
+for f in eo.csv checkpoints.csv summary.json rejected.csv untestable.csv; do
+  [ -s "$W/snoop/$f" ] || fail "at --snoop: no $f"
+done
+head -1 "$W/snoop/rejected.csv" | grep -q '^iteration,kind,image,point,component,w,redundancy,' \
+    || fail "at --snoop: rejected.csv header"
+rejected=$(($(grep -c '' "$W/snoop/rejected.csv") - 1))
+[ "$rejected" -ge 40 ] || fail "at --snoop: $rejected rejections for ~47 blunders"
+grep -q '^  snooping  1: ' "$W/snoop.log" || fail "at --snoop: no progress lines"
+grep -q '^data snooping: ' "$W/snoop.log" || fail "at --snoop: no summary line"
+"$G" at "$W/blunders" --snoop-critical 0 -q > /dev/null 2> "$W/snoop-usage.err"
+[ $? -eq 2 ] || fail "--snoop-critical 0: exit"
+[ "$(wc -l < "$W/snoop-usage.err")" -eq 1 ] || fail "--snoop-critical 0: not one line"
+echo "snoop: $rejected rejections; $(cat "$W/snoop-usage.err")"
+
 # Bad inputs: one line on stderr, exit 1, nothing written.
 bad() {  # name, expected message part, sed script, file
   local name=$1 expect=$2 script=$3 file=$4

@@ -10,10 +10,12 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "georef/host/bundle/diagnostics.hpp"
+#include "georef/host/bundle/navigation.hpp"
 #include "georef/host/bundle/pose.hpp"
 #include "georef/host/bundle/problem.hpp"
 
@@ -72,12 +74,21 @@ struct Solution {
   // Estimates (the initial values when the solve did not run), indexed as in the Problem.
   std::vector<Pose> poses;
   std::vector<Eigen::Vector3d> points_L;
+  /// The mount, when the problem has one (navigation.hpp).
+  std::optional<Mount> mount;
+  /// The interior orientation, with self-calibration (Problem::add_interior_unknowns).
+  std::optional<InteriorOrientation> interior;
+  /// The sync offset (s), when estimated.
+  std::optional<double> sync_offset_s;
+  /// Per strip-drift block (problem.hpp's layout: shift E N U (m), drift E N U (m/s)).
+  std::vector<Vector6d> strip_drift;
 
   // Statistics. cost = v^T P v (sum of squared residuals over their sigmas).
   double cost = 0.0;
-  /// Scalar equations: 2 per image observation, the control ranks, 6 per pose prior.
+  /// Scalar equations: 2 per image observation, the control ranks, 6 per pose prior and per
+  /// navigation observation.
   long n_observations = 0;
-  long n_unknowns = 0;  ///< 6 per image + 3 per point
+  long n_unknowns = 0;  ///< 6 per image + 3 per point (+ 6 for the mount)
   long redundancy = 0;  ///< n_observations - n_unknowns
   double sigma0 = 0.0;  ///< a posteriori / a priori (unitless, expected 1): sqrt(cost / r)
   /// sigma0 in um: sigma0 times the a priori image sigma (their RMS when they differ).
@@ -87,11 +98,25 @@ struct Solution {
   // computed. cov_pose[i] in the increment order of pose.hpp; cov_point_L_m2[j] in L.
   std::vector<Matrix6d> cov_pose;
   std::vector<Eigen::Matrix3d> cov_point_L_m2;
+  /// The mount's 6x6 (increment order of navigation.hpp), when the problem has a mount.
+  Matrix6d cov_mount = Matrix6d::Zero();
+  double sigma_sync_offset_s = 0.0;
+  Vector6d cov_mount_sync_offset =
+      Vector6d::Zero();                   ///< of the mount increments with dt (m s, rad s)
+  std::vector<Matrix6d> cov_strip_drift;  ///< per strip-drift block
+  /// Self-calibration: the 8x8 of [focal, x0, y0 (mm), k1, k2, k3, p1, p2] (fixed ones 0), and
+  /// its covariance with the mount increments (6 x 8). Point covariances and redundancy numbers
+  /// are not computed with self-calibration (their formulas here omit the interior's share).
+  Eigen::Matrix<double, 8, 8> cov_interior = Eigen::Matrix<double, 8, 8>::Zero();
+  Eigen::Matrix<double, 6, 8> cov_mount_interior = Eigen::Matrix<double, 6, 8>::Zero();
 
   // Residuals v = computed - observed, per observation in the Problem's order.
   std::vector<Eigen::Vector2d> image_residuals_mm;
   std::vector<Eigen::Vector3d> control_residuals_m;  ///< p_L estimated - observed
   std::vector<Vector6d> pose_prior_residuals;        ///< pose_difference(observed, estimated)
+  /// eps' (residuals of the navigation, not whitened: navigation.hpp's eps less the sync offset's
+  /// and the strip drift's share) per navigation observation.
+  std::vector<Vector6d> navigation_residuals;
 
   // Redundancy numbers (diagonal of Q_vv P, in [0, 1], summing to the redundancy) per observation
   // component, for data snooping: w = v / (sigma sqrt(r)). Computed with the point covariances.

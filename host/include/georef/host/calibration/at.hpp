@@ -76,6 +76,10 @@ struct AtResult {
   project::Summary summary;                         ///< method "at"
 };
 
+/// The result rows (EO with sigmas, AT check points, summary with method "at") of a solved problem.
+/// Throws CalibrationError with the solver's one-line message when the solve failed.
+AtResult at_result(const project::Project& project, AtProblem at, bundle::Solution solution);
+
 /// Builds the problem, solves it (bundle::solve with `solver`), and fills the result rows. Throws
 /// CalibrationError with the solver's one-line message (rank defects named by the diagnostics)
 /// when the adjustment fails; eo/checkpoints are then not computed.

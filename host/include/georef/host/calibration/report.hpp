@@ -42,4 +42,15 @@ std::string format_calibration_text(const project::Calibration& calibration);
 /// Formats used in the report's calibration table (the tests compare with them).
 std::string format_fixed(double value, int decimals);
 
+/// Pieces of report.html for other pages (the experiment's report.html): text escaped for HTML
+/// (& < > "), the page up to and including <body> with report.html's style (plus `extra_css`),
+/// the page's end.
+std::string html_escape(const std::string& text);
+std::string html_page_begin(const std::string& title, const std::string& extra_css = "");
+std::string html_page_end();
+/// The block plot (SVG with the marker classes above) of `project`: image centres, control
+/// points, check points; `id` is the svg element's id (unique within a page). Empty when the
+/// project has no images and no ground points.
+std::string format_block_svg(const project::Project& project, const std::string& id);
+
 }  // namespace georef::host::calibration

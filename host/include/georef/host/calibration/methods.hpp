@@ -1,0 +1,97 @@
+// The calibration methods by name: one entry point for `georef experiment` (and, later,
+// `georef calibrate --method`), so that every command runs a method the same way
+// (docs/calibration.md, docs/experiment.md).
+//
+// Methods (method_names()):
+//   at             the reference AT alone: no calibration; its own adjusted check points are the
+//                  result (the seed's "reference AT" rows), sigma0 the AT's
+//   two-step       AT + weighted mean of the per-image discrepancies, diagonal weights (seed)
+//   two-step-full  the same with the AT's full 6x6 EO covariances as weights
+//   one-step       the AT with the mount as unknown and the navigation as observations
+//                  (one_step.hpp), uncorrelated navigation errors
+//   one-step-corr  the same, navigation errors correlated in time (T = correlation_time_s)
+//   two-step-corr  the two-step model with time-correlated navigation errors (two_step_corr.hpp)
+// The last three start from MethodOptions::start, or by default from the two-step estimate of
+// the same selection (from zero the lever arm "can jump to metres", seed).
+#pragma once
+
+#include <array>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "georef/core/camera_mount.hpp"
+#include "georef/host/bundle/solver.hpp"
+#include "georef/host/calibration/at.hpp"
+#include "georef/host/calibration/navigation_errors.hpp"
+#include "georef/host/calibration/one_step.hpp"
+#include "georef/host/calibration/two_step.hpp"
+#include "georef/host/project/project.hpp"
+#include "georef/host/project/results.hpp"
+
+namespace georef::host::calibration {
+
+/// Every method name run_method knows, in the order above.
+const std::vector<std::string>& method_names();
+/// "at, two-step, ..." for messages.
+std::string method_list();
+
+struct MethodOptions {
+  /// The mount of the AT's initial poses (default boresight (180, 0, 180) deg, lever 0); omega
+  /// and kappa of the result are given within +-180 deg of its boresight.
+  core::CameraMount nominal_mount;
+  /// Navigation error model of one-step, one-step-corr and two-step-corr. Its correlation_time_s
+  /// is replaced per method: 0 for one-step, `correlation_time_s` for the -corr methods.
+  NavigationErrorModel navigation;
+  /// T (s, > 0) of one-step-corr and two-step-corr (rho = exp(-dt / T), seed eq. 4).
+  double correlation_time_s = 600.0;
+  /// Two-step options; `weights` is set by the method name.
+  TwoStepOptions two_step;
+  /// Start of one-step, one-step-corr and two-step-corr; nullopt: the two-step estimate (diagonal
+  /// weights) of the same selection.
+  std::optional<core::CameraMount> start;
+  /// The further parameters of one-step and one-step-corr (one_step.hpp): sync offset, strip
+  /// shift/drift, a measured lever arm.
+  bool sync_offset = false;
+  StripDrift strip_drift = StripDrift::none;
+  std::optional<Eigen::Vector3d> lever_prior_b_m;
+  double lever_prior_sigma_m = 0.01;
+  std::array<bool, 8> self_calibration{};  ///< focal, x0, y0, k1, k2, k3, p1, p2
+  /// Of every adjustment (AT, one-step, two-step-corr): tolerances, progress callback.
+  bundle::Options solver;
+};
+
+/// Work that methods on the same selection share (the AT, the two-step start). Pass the same
+/// cache only for the same `selected` project and the same nominal mount and solver options.
+struct MethodCache {
+  std::shared_ptr<const AtResult> at;
+  std::shared_ptr<const TwoStepResult> two_step;  ///< diagonal weights
+};
+
+struct MethodRun {
+  std::string method;
+  /// The estimated calibration (calibration.json's content); nullopt for "at".
+  std::optional<project::Calibration> calibration;
+  /// "at" only: the AT's check points (adjusted vs surveyed, roles of `selected`) and summary.
+  std::vector<project::CheckpointRow> checkpoints;
+  std::optional<project::Summary> summary;
+  /// A-posteriori sigma0 of the method's own adjustment (um): the AT's for at and the two-step
+  /// methods, the one-step bundle's, 0 for two-step-corr (it has no image observations).
+  double sigma0_um = 0.0;
+  std::size_t images = 0;          ///< images the method used
+  std::size_t control_points = 0;  ///< control points the method used
+  std::string note;                ///< one line: what ran, iterations, start
+  std::vector<std::string> warnings;
+  double seconds = 0.0;  ///< wall time of this call (cached work is not counted again)
+  std::shared_ptr<const AtResult> at;             ///< the AT used (at, two-step*, *-corr start)
+  std::shared_ptr<const TwoStepResult> two_step;  ///< two-step and two-step-full: the estimate
+};
+
+/// Runs `method` on `selected` (a project already cut to the calibration block, with the control
+/// roles of the run). CalibrationError (one line) for an unknown method (listing the known ones),
+/// a method not built in, or a failing adjustment; `cache` (may be null) is read and filled.
+MethodRun run_method(const std::string& method, const project::Project& selected,
+                     const MethodOptions& options, MethodCache* cache = nullptr);
+
+}  // namespace georef::host::calibration

@@ -1,0 +1,199 @@
+#include "georef/host/calibration/methods.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <set>
+
+#include "georef/host/calibration/report.hpp"
+
+#include "georef/host/calibration/mount_estimate.hpp"
+#include "georef/host/calibration/one_step.hpp"
+#include "georef/host/calibration/two_step_corr.hpp"
+
+namespace georef::host::calibration {
+
+namespace hp = host::project;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// The AT of `selected`, computed once per cache.
+std::shared_ptr<const AtResult> cached_at(const hp::Project& selected, const MethodOptions& o,
+                                          MethodCache* cache) {
+  if (cache != nullptr && cache->at) return cache->at;
+  AtOptions at_options;
+  at_options.nominal_mount = o.nominal_mount;
+  auto at = std::make_shared<const AtResult>(run_at(selected, at_options, o.solver));
+  if (cache != nullptr) cache->at = at;
+  return at;
+}
+
+// The two-step estimate with diagonal weights (the start of the mount methods), once per cache.
+std::shared_ptr<const TwoStepResult> cached_two_step(const hp::Project& selected,
+                                                     const AtResult& at, const MethodOptions& o,
+                                                     MethodCache* cache) {
+  if (cache != nullptr && cache->two_step) return cache->two_step;
+  TwoStepOptions ts = o.two_step;
+  ts.weights = TwoStepWeights::diagonal;
+  auto r = std::make_shared<const TwoStepResult>(two_step(selected, at, ts));
+  if (cache != nullptr) cache->two_step = r;
+  return r;
+}
+
+std::string at_line(const AtResult& at) {
+  return "AT " + std::to_string(at.summary.images) + " images, " +
+         std::to_string(at.summary.control_points) + " control points, sigma0 " +
+         format_fixed(at.solution.sigma0_um, 2) + " um, " + std::to_string(at.solution.iterations) +
+         " iterations";
+}
+
+// The images (project ids) and control points (ids) an adjustment used, as two_step's
+// to_calibration lists them.
+void used_by(const hp::Project& project, const AtResult& at, std::vector<std::string>& images,
+             std::vector<std::string>& control) {
+  for (const std::size_t i : at.at.project_image) images.push_back(project.images[i].id);
+  for (const hp::GroundPoint& g : project.ground_points) {
+    if (g.role == hp::Role::control && at.at.problem.point_index(g.id).has_value()) {
+      control.push_back(g.id);
+    }
+  }
+}
+
+// The start of a mount method: the given one, or the two-step estimate of the same selection.
+core::CameraMount mount_start(const std::string& method, const hp::Project& selected,
+                              const MethodOptions& o, MethodCache* cache, std::string& how) {
+  if (o.start) {
+    how = "given start";
+    return *o.start;
+  }
+  try {
+    const std::shared_ptr<const AtResult> at = cached_at(selected, o, cache);
+    const std::shared_ptr<const TwoStepResult> ts = cached_two_step(selected, *at, o, cache);
+    how = "start: two-step of the same block";
+    return to_calibration(selected, *at, *ts, o.nominal_mount.boresight).mount();
+  } catch (const CalibrationError& e) {
+    throw CalibrationError(method +
+                           " starts from the two-step estimate of the same block, which "
+                           "failed (" +
+                           e.what() + "); give it another start");
+  }
+}
+
+}  // namespace
+
+const std::vector<std::string>& method_names() {
+  static const std::vector<std::string> names{"at",       "two-step",      "two-step-full",
+                                              "one-step", "one-step-corr", "two-step-corr"};
+  return names;
+}
+
+std::string method_list() {
+  std::string out;
+  for (const std::string& m : method_names()) out += (out.empty() ? "" : ", ") + m;
+  return out;
+}
+
+MethodRun run_method(const std::string& method, const hp::Project& selected, const MethodOptions& o,
+                     MethodCache* cache) {
+  const auto& names = method_names();
+  if (std::find(names.begin(), names.end(), method) == names.end()) {
+    throw CalibrationError("unknown method '" + method + "'; expected one of " + method_list());
+  }
+  // A private cache when the caller has none: the mount methods reuse the AT of their start.
+  MethodCache local;
+  if (cache == nullptr) cache = &local;
+  const Clock::time_point t0 = Clock::now();
+  MethodRun r;
+  r.method = method;
+
+  if (method == "at") {
+    r.at = cached_at(selected, o, cache);
+    r.checkpoints = r.at->checkpoints;
+    r.summary = r.at->summary;
+    r.sigma0_um = r.at->solution.sigma0_um;
+    r.images = r.at->summary.images;
+    r.control_points = r.at->summary.control_points;
+    r.note = at_line(*r.at) + "; check points from the AT itself";
+    r.warnings = r.at->at.warnings;
+    r.seconds = seconds_since(t0);
+    return r;
+  }
+
+  if (method == "two-step" || method == "two-step-full") {
+    r.at = cached_at(selected, o, cache);
+    if (method == "two-step") {
+      r.two_step = cached_two_step(selected, *r.at, o, cache);
+    } else {
+      TwoStepOptions ts = o.two_step;
+      ts.weights = TwoStepWeights::full;
+      r.two_step = std::make_shared<const TwoStepResult>(two_step(selected, *r.at, ts));
+    }
+    r.calibration = to_calibration(selected, *r.at, *r.two_step, o.nominal_mount.boresight);
+    r.sigma0_um = r.at->solution.sigma0_um;
+    r.images = r.calibration->images.size();
+    r.control_points = r.calibration->control_points.size();
+    r.note = at_line(*r.at) + "; two-step " + to_string(r.two_step->weights) + " weights, " +
+             std::to_string(r.two_step->iterations) + " iterations" +
+             (r.two_step->converged ? "" : " (not converged)");
+    r.warnings = r.at->at.warnings;
+    r.seconds = seconds_since(t0);
+    return r;
+  }
+
+  std::string how;
+  const core::CameraMount start = mount_start(method, selected, o, cache, how);
+  NavigationErrorModel navigation = o.navigation;
+  navigation.correlation_time_s = method == "one-step" ? 0.0 : o.correlation_time_s;
+  std::vector<std::string> images, control;
+  if (method == "one-step" || method == "one-step-corr") {
+    OneStepOptions os;
+    os.navigation = navigation;
+    os.at.nominal_mount = o.nominal_mount;
+    os.solver = o.solver;
+    os.sync_offset = o.sync_offset;
+    os.strip_drift = o.strip_drift;
+    os.lever_prior_b_m = o.lever_prior_b_m;
+    os.lever_prior_sigma_m = o.lever_prior_sigma_m;
+    os.self_calibration = o.self_calibration;
+    OneStepResult one = one_step(selected, start, os);
+    used_by(selected, one.at, images, control);
+    r.calibration =
+        to_calibration(selected, one.estimate, images, control, o.nominal_mount.boresight);
+    r.sigma0_um = one.estimate.sigma0_um;
+    r.note = method + ": " + std::to_string(one.estimate.iterations) + " iterations" +
+             (one.estimate.converged ? "" : " (not converged)") + ", sigma0 " +
+             format_fixed(one.estimate.sigma0_um, 2) + " um; " + how;
+    r.warnings = one.at.at.warnings;
+    for (const std::string& p : one.poorly_determined) {
+      r.warnings.push_back("poorly determined: " + p);
+    }
+    r.at = std::make_shared<const AtResult>(std::move(one.at));
+  } else {  // two-step-corr
+    r.at = cached_at(selected, o, cache);
+    TwoStepCorrOptions tc;
+    tc.navigation = navigation;
+    tc.solver = o.solver;
+    const TwoStepCorrResult corr = two_step_corr(selected, *r.at, start, tc);
+    used_by(selected, *r.at, images, control);
+    r.calibration =
+        to_calibration(selected, corr.estimate, images, control, o.nominal_mount.boresight);
+    r.sigma0_um = corr.estimate.sigma0_um;
+    r.note = at_line(*r.at) + "; two-step-corr T " +
+             format_fixed(navigation.correlation_time_s, 0) + " s, " + std::to_string(corr.chains) +
+             " chains, " + std::to_string(corr.estimate.iterations) + " iterations" +
+             (corr.estimate.converged ? "" : " (not converged)") + ", sigma0 " +
+             format_fixed(corr.estimate.sigma0, 3) + "; " + how;
+    r.warnings = r.at->at.warnings;
+  }
+  r.images = images.size();
+  r.control_points = control.size();
+  r.seconds = seconds_since(t0);
+  return r;
+}
+
+}  // namespace georef::host::calibration
