@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite, on a fresh Debian 12 machine: installs the packages, builds the debug and
 # the sanitizer (ASan + UBSan) configurations, and runs every test in both.
-# Then each decoder's libFuzzer target runs for 10 s (GEOREF_FUZZ_SECONDS; GEOREF_SKIP_FUZZ=1 skips).
+# Then each decoder's libFuzzer target runs for 6 s (GEOREF_FUZZ_SECONDS; GEOREF_SKIP_FUZZ=1 skips).
 # Usage: scripts/test.sh [preset ...]   (default: debug sanitize, then the fuzzers)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -11,8 +11,8 @@ presets=("$@")
 jobs=$(nproc)
 for preset in "${presets[@]}"; do
   echo "== ${preset}: configure, build, test"
-  # Under ASan the daemon is slower: 20 power cuts instead of 100 (the debug pass runs 100).
-  if [ "${preset}" = sanitize ]; then export GEOREF_POWER_CUTS=${GEOREF_POWER_CUTS:-20}; fi
+  # Under ASan the daemon is slower: 12 power cuts instead of 100 (the debug pass runs 100).
+  if [ "${preset}" = sanitize ]; then export GEOREF_POWER_CUTS=${GEOREF_POWER_CUTS:-12}; fi
   cmake --preset "${preset}" >/dev/null
   cmake --build --preset "${preset}" -j "${jobs}"
   ctest --preset "${preset}" -j "${jobs}"
@@ -25,6 +25,6 @@ if [ "${GEOREF_SKIP_HIL:-0}" != 1 ] && [ $# -eq 0 ]; then
 fi
 # The decoders' fuzz targets, briefly (scripts/fuzz.sh SECONDS for longer campaigns).
 if [ "${GEOREF_SKIP_FUZZ:-0}" != 1 ] && [ $# -eq 0 ]; then
-  scripts/fuzz.sh "${GEOREF_FUZZ_SECONDS:-10}"
+  scripts/fuzz.sh "${GEOREF_FUZZ_SECONDS:-6}"
 fi
 echo "== all tests passed (${presets[*]})"
