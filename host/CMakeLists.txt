@@ -17,7 +17,9 @@ endforeach()
 # The host's numerical libraries are optimised in Debug builds too (-O2 with the debug info and
 # assertions kept): Eigen's fixed-size kernels are ~30x slower at -O0, which made the adjustment
 # tests (Monte Carlo, simulated blocks) take minutes instead of seconds.
-if(CMAKE_BUILD_TYPE STREQUAL "Debug")
+# (Not in the sanitizer build, which does not run the host tests and only needs the libraries
+# for the georef tool: -O0 compiles faster there.)
+if(CMAKE_BUILD_TYPE STREQUAL "Debug" AND NOT GEOREF_SANITIZE)
   foreach(target georef_host_bundle georef_host_project georef_host_calibration)
     if(TARGET ${target})
       target_compile_options(${target} PRIVATE -O2)

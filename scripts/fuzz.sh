@@ -8,7 +8,8 @@ cd "$(dirname "$0")/.."
 seconds="${1:-20}"
 scripts/install-deps.sh
 cmake --preset fuzz >/dev/null
-cmake --build --preset fuzz -j "$(nproc)"
+# Only the fuzz targets (and what they link: core): the rest of the tree is not fuzzed.
+cmake --build --preset fuzz -j "$(nproc)" --target fuzz_applanix fuzz_novatel fuzz_ubx fuzz_nmea fuzz_auto
 fixtures="${GEOREF_FIXTURES:-$(pwd)/../shared/fixtures}"
 declare -A seeds=([applanix]=applanix [novatel]=novatel [ubx]=ublox [nmea]=nmea [auto]=".")
 for target in applanix novatel ubx nmea auto; do
