@@ -4,6 +4,8 @@
 
 #include <string>
 
+#include "georef/host/bundle/navigation.hpp"
+#include "georef/host/calibration/mount_estimate.hpp"
 #include "georef/host/project/project.hpp"
 #include "georef/host/project/simulate.hpp"
 
@@ -40,6 +42,16 @@ inline project::Project project_from_simulation(const project::Simulation& sim) 
   }
   hp::reindex(p);
   return p;
+}
+
+/// The increment from the true mount to `estimate` (bundle/navigation.hpp's order: lever (m),
+/// then the boresight's dphi (rad)).
+inline bundle::Vector6d mount_error(const bundle::Mount& estimate, const core::CameraMount& truth) {
+  const bundle::Mount t = to_bundle_mount(truth);
+  bundle::Vector6d d;
+  d.head<3>() = estimate.lever_b - t.lever_b;
+  d.tail<3>() = bundle::rotation_log(t.R_b_c.transpose() * estimate.R_b_c);
+  return d;
 }
 
 }  // namespace georef::host::calibration::testing

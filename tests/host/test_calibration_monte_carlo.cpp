@@ -124,19 +124,8 @@ TEST(CalibrationMonteCarlo, TwoStepSigmasMatchSpread) {
                            0.275};
   double sum[6] = {}, sum2[6] = {}, sigma2[6] = {};
   for (int run = 0; run < runs; ++run) {
-    hp::SimulationConfig c = hp::preset_config("pavia");
-    c.seed = 100 + static_cast<std::uint64_t>(run);
-    c.nav_correlation_s = 1e-3;
-    c.design.ew_lines = 4;
-    c.design.ew_images = 10;
-    c.design.cross_images = 10;
-    c.design.field_w_m = 4000.0;
-    c.design.field_h_m = 3000.0;
-    c.design.tie_points = 300;
-    c.design.agcp = 80;
-    c.design.ngcp = 20;
-    c.design.control = 20;
-    const hp::Simulation sim = hp::simulate(c);
+    const hp::Simulation sim =
+        hp::simulate(small_block(100 + static_cast<std::uint64_t>(run), 1e-3));
     const hp::Project p = hc::testing::project_from_simulation(sim);
     gb::Options o;
     o.compute_point_covariance = false;

@@ -21,6 +21,7 @@ namespace hc = georef::host::calibration;
 namespace hp = georef::host::project;
 namespace gb = georef::host::bundle;
 namespace core = georef::core;
+using hc::testing::mount_error;
 using hc::testing::project_from_simulation;
 
 namespace {
@@ -63,15 +64,6 @@ gb::Options at_solver() {
   gb::Options o;
   o.compute_point_covariance = false;
   return o;
-}
-
-// The mount's true increment from an estimate (navigation.hpp order: lever, then dphi).
-gb::Vector6d mount_error(const gb::Mount& estimate, const core::CameraMount& truth) {
-  const gb::Mount t = hc::to_bundle_mount(truth);
-  gb::Vector6d d;
-  d.head<3>() = estimate.lever_b - t.lever_b;
-  d.tail<3>() = gb::rotation_log(t.R_b_c.transpose() * estimate.R_b_c);
-  return d;
 }
 
 core::CameraMount two_step_start(const hp::Project& p, const hc::AtResult& at) {
