@@ -4,6 +4,8 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <random>
+#include <stdexcept>
 
 #include "bundle_test_block.hpp"
 #include "georef/core/rotation.hpp"
@@ -81,8 +83,11 @@ TEST(BundleCovariance, MatchesDenseInverseOfFullNormalMatrix) {
     problem.add_pose_prior(b.image_names[i], priors.back().observed,
                            sigma.cwiseAbs2().asDiagonal().toDenseMatrix());
   }
-  const gb::Solution s = gb::solve(problem);
+  gb::Options options;
+  options.keep_factor = true;
+  const gb::Solution s = gb::solve(problem, options);
   ASSERT_EQ(s.termination, gb::Termination::kConverged) << s.message;
+  ASSERT_TRUE(s.pose_functional_covariance);
   const std::size_t n = b.truth_poses.size(), m = b.truth_points.size();
   const auto u = static_cast<Eigen::Index>(6 * n + 3 * m);
   ASSERT_LT(u, 700);
@@ -116,9 +121,30 @@ TEST(BundleCovariance, MatchesDenseInverseOfFullNormalMatrix) {
     const Eigen::MatrixXd expected = s2 * Q.block<3, 3>(6 * n + 3 * j, 6 * n + 3 * j);
     EXPECT_LT((s.cov_point_L_m2[j] - expected).norm(), 1e-5 * expected.norm()) << "point " << j;
   }
+  // Linear functionals of several images' poses (the cross-image covariances included): three
+  // random combinations of every pose increment.
+  {
+    std::mt19937 rng(7);
+    std::normal_distribution<double> g01(0.0, 1.0);
+    Eigen::MatrixXd G(static_cast<Eigen::Index>(6 * n), 3);
+    for (Eigen::Index r = 0; r < G.rows(); ++r) {
+      for (Eigen::Index c = 0; c < G.cols(); ++c) G(r, c) = g01(rng);
+    }
+    const Eigen::MatrixXd expected = s2 * G.transpose() * Q.topLeftCorner(G.rows(), G.rows()) * G;
+    const Eigen::MatrixXd got = (*s.pose_functional_covariance)(G);
+    EXPECT_LT((got - expected).norm(), 1e-5 * expected.norm());
+    EXPECT_THROW((void)(*s.pose_functional_covariance)(G.topRows(6)), std::invalid_argument);
+  }
   // Redundancy numbers: diag(I - J Q J^T), in the order of the residuals (images, control,
   // priors); they sum to the redundancy (trace of the projector).
-  const Eigen::VectorXd red = Eigen::VectorXd::Ones(J.rows()) - (J * Q * J.transpose()).diagonal();
+  const Eigen::MatrixXd redundancy_matrix =
+      Eigen::MatrixXd::Identity(J.rows(), J.rows()) - J * Q * J.transpose();
+  for (std::size_t a = 0; a < s.image_redundancy_matrix.size(); ++a) {
+    const auto r2 = static_cast<Eigen::Index>(2 * a);
+    EXPECT_LT((s.image_redundancy_matrix[a] - redundancy_matrix.block<2, 2>(r2, r2)).norm(), 1e-6)
+        << "image observation " << a;
+  }
+  const Eigen::VectorXd red = redundancy_matrix.diagonal();
   EXPECT_NEAR(red.sum(), static_cast<double>(s.redundancy),
               1e-6 * static_cast<double>(s.redundancy));
   double total = 0.0;

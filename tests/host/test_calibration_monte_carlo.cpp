@@ -115,23 +115,29 @@ TEST(CalibrationMonteCarlo, CorrelatedMethodsSigmasMatchSpread) {
 }
 
 TEST(CalibrationMonteCarlo, TwoStepSigmasMatchSpread) {
-  const int runs = 20;
+  const int runs = 60;
   const double truth[6] = {core::deg_to_rad(180.6665),
                            core::deg_to_rad(-0.1365),
                            core::deg_to_rad(179.9778),
                            -0.187,
                            -0.050,
                            0.275};
-  double sum[6] = {}, sum2[6] = {}, sigma2[6] = {};
+  double sum[6] = {}, sum2[6] = {}, sigma2[6] = {}, sigma2_independent[6] = {};
   for (int run = 0; run < runs; ++run) {
     const hp::Simulation sim =
         hp::simulate(small_block(100 + static_cast<std::uint64_t>(run), 1e-3));
     const hp::Project p = hc::testing::project_from_simulation(sim);
     gb::Options o;
     o.compute_point_covariance = false;
+    o.keep_factor = true;  // the propagated covariance: the AT's cross-image terms
     const hc::AtResult at = hc::run_at(p, {}, o);
     const hc::TwoStepResult ts = hc::two_step(p, at);
+    ASSERT_EQ(ts.covariance, hc::TwoStepCovariance::propagated);
+    hc::TwoStepOptions independent;
+    independent.propagate_covariance = false;
+    const hc::TwoStepResult ti = hc::two_step(p, at, independent);
     for (std::size_t k = 0; k < 6; ++k) {
+      sigma2_independent[k] += ti.sigma[k] * ti.sigma[k];
       double d = ts.value[k] - truth[k];
       if (k < 3) d = std::remainder(d, 2.0 * core::kPi);
       sum[k] += d;
@@ -145,14 +151,15 @@ TEST(CalibrationMonteCarlo, TwoStepSigmasMatchSpread) {
     const double spread = std::sqrt((sum2[k] - runs * mean * mean) / (runs - 1));
     const double reported = std::sqrt(sigma2[k] / runs);
     const double ratio = reported / spread;
-    std::printf("%-16s spread %.3g, reported sigma (rms) %.3g, ratio %.2f, mean error %.3g\n",
-                hc::calibration_parameter_names()[k].c_str(), spread, reported, ratio, mean);
-    // Boresight: 0.7-1.4. Lever arm: measured 1.6 / 1.3 / 0.5 (x, y, z): the AT's camera
-    // positions are correlated between images (common datum and height errors), which per-image
-    // 6x6 covariances cannot express, so the independent-images model mis-states the lever arm's
-    // sigma; checked loosely (0.3-2.0) until the bundle returns cross-image covariances.
-    const bool lever = k >= 3;
-    EXPECT_GE(ratio, lever ? 0.3 : 0.7) << hc::calibration_parameter_names()[k];
-    EXPECT_LE(ratio, lever ? 2.0 : 1.4) << hc::calibration_parameter_names()[k];
+    const double independent = std::sqrt(sigma2_independent[k] / runs) / spread;
+    std::printf(
+        "%-16s spread %.3g, reported sigma (rms) %.3g, ratio %.2f (independent images %.2f), "
+        "mean error %.3g\n",
+        hc::calibration_parameter_names()[k].c_str(), spread, reported, ratio, independent, mean);
+    // The propagated covariance (cross-image AT terms included) matches the spread. The
+    // independent-images model mis-states the lever arm: the AT's camera positions share datum
+    // and height errors between neighbouring images (printed, not asserted).
+    EXPECT_GE(ratio, 0.7) << hc::calibration_parameter_names()[k];
+    EXPECT_LE(ratio, 1.4) << hc::calibration_parameter_names()[k];
   }
 }

@@ -45,6 +45,20 @@ double worst_normalised(const gb::Vector6d& d, const gb::Matrix6d& cov) {
   return worst;
 }
 
+// The largest check-point error (m, any axis) of `estimate` applied to the navigation of `p`.
+double worst_checkpoint_error(const hp::Project& p, const hc::MountEstimate& estimate) {
+  const hp::Calibration cal = hc::to_calibration(p, estimate, {}, {});
+  const hc::Evaluation e = hc::evaluate(p, cal, cal.method);
+  EXPECT_FALSE(e.checkpoints.empty());
+  double worst = 0.0;
+  for (const hp::CheckpointRow& row : e.checkpoints) {
+    for (std::size_t k = 0; k < 3; ++k) {
+      worst = std::max(worst, std::abs(row.estimated_L_m[k] - row.reference_L_m[k]));
+    }
+  }
+  return worst;
+}
+
 core::CameraMount perturbed(core::CameraMount m) {
   m.boresight.omega_rad += core::mgon_to_rad(20.0);
   m.boresight.phi_rad -= core::mgon_to_rad(15.0);
@@ -231,6 +245,16 @@ TEST(OneStep, SyncOffset) {
   EXPECT_NEAR(r.estimate.parameters[0].value, 5.0, 0.01);
   const gb::Vector6d d = mount_error(r.estimate.mount, sim.config.mount);
   EXPECT_LT(d.cwiseAbs().maxCoeff(), 1e-4);
+  // The evaluation applies the offset: the check points land on their coordinates (noise-free;
+  // 1 mm), where the navigation taken as it is leaves the 35 cm along track.
+  const double worst = worst_checkpoint_error(p, r.estimate);
+  hc::MountEstimate no_offset = r.estimate;
+  no_offset.parameters.clear();
+  const double worst_plain = worst_checkpoint_error(p, no_offset);
+  std::printf("check points: worst error %.2e m with the offset applied, %.3f m without\n", worst,
+              worst_plain);
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_GT(worst_plain, 0.1);
 
   // Without the offset in the model the 5 ms (35 cm along track) goes into the lever's x.
   hc::OneStepOptions plain;
@@ -322,6 +346,17 @@ TEST(OneStep, SelfCalibration) {
   EXPECT_NEAR(y0, truth.y0_mm, 1e-6);
   const gb::Vector6d d = mount_error(r.estimate.mount, sim.config.mount);
   EXPECT_LT(d.cwiseAbs().maxCoeff(), 1e-4);
+  // The evaluation intersects with the self-calibrated camera, not camera.json's: noise-free,
+  // the check points land on their coordinates (1 mm); with camera.json's 20 um focal error the
+  // heights are off by ~H * 20 um / 300 mm = 16 cm.
+  const double worst = worst_checkpoint_error(p, r.estimate);
+  hc::MountEstimate camera_json = r.estimate;
+  camera_json.parameters.clear();
+  const double worst_plain = worst_checkpoint_error(p, camera_json);
+  std::printf("check points: worst error %.2e m self-calibrated, %.3f m with camera.json\n", worst,
+              worst_plain);
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_GT(worst_plain, 0.05);
 
   hc::OneStepOptions free = o;
   free.lever_prior_b_m.reset();
@@ -364,4 +399,39 @@ TEST(OneStep, MethodsAgreeOnBoresight) {
   const double worst_mgon = worst / 0.9e-3;  // 1 mgon = 0.9e-3 deg
   std::printf("largest difference between methods: %.2f mgon\n", worst_mgon);
   EXPECT_LT(worst_mgon, 8.0);
+}
+
+// The calibration's covariances without the EO covariances (Options::compute_pose_covariance
+// false: solves with the factor for the global unknowns instead of the selected inversion) equal
+// those of the selected inversion: mount, sync offset, strip shifts and drifts and the interior
+// orientation, on a noisy block that has all of them. Both are exact; agreement to 1e-8 relative.
+TEST(OneStep, CalibrationCovarianceWithoutEoCovariances) {
+  hp::SimulationConfig c = hp::preset_config("pavia");
+  c.seed = 45;
+  const hp::Simulation sim = hp::simulate(c);
+  const hp::Project p = project_from_simulation(sim);
+  hc::OneStepOptions o;
+  o.solver = quiet_solver();
+  o.sync_offset = true;
+  o.strip_drift = hc::StripDrift::shift_and_drift;
+  o.self_calibration = {true, true, true, true, false, false, false, false};
+  o.lever_prior_b_m = sim.config.mount.lever_b;
+  o.lever_prior_sigma_m = 0.01;
+  const hc::OneStepResult full = hc::one_step(p, sim.config.mount, o);
+  o.solver.compute_pose_covariance = false;
+  const hc::OneStepResult light = hc::one_step(p, sim.config.mount, o);
+  ASSERT_TRUE(full.estimate.converged) << full.estimate.message;
+  EXPECT_FALSE(full.at.solution.cov_pose.empty());
+  EXPECT_TRUE(light.at.solution.cov_pose.empty());
+  EXPECT_LT((light.estimate.cov - full.estimate.cov).norm(), 1e-8 * full.estimate.cov.norm());
+  ASSERT_EQ(light.estimate.parameters.size(), full.estimate.parameters.size());
+  ASSERT_GT(full.estimate.parameters.size(), 6u * p.strips().size());
+  for (std::size_t k = 0; k < full.estimate.parameters.size(); ++k) {
+    const hp::EstimatedParameter& a = full.estimate.parameters[k];
+    const hp::EstimatedParameter& b = light.estimate.parameters[k];
+    EXPECT_EQ(a.name, b.name);
+    EXPECT_NEAR(b.value, a.value, 1e-9 * std::max(1.0, std::abs(a.value))) << a.name;
+    ASSERT_EQ(a.sigma.has_value(), b.sigma.has_value()) << a.name;
+    if (a.sigma) EXPECT_NEAR(*b.sigma, *a.sigma, 1e-8 * *a.sigma) << a.name;
+  }
 }

@@ -41,6 +41,7 @@ struct CalibrateOptions {
   std::vector<double> lever_prior_m;
   double lever_prior_sigma_m = 0.01;
   std::string self_calibrate;
+  bool no_eo_sigmas = false;
   bool force = false;
   bool quiet = false;
 };
@@ -140,6 +141,7 @@ int run_calibrate(const CalibrateOptions& o) {
   hc::MethodOptions mo;
   try {
     mo = method_options(o, &method);
+    mo.solver.compute_pose_covariance = !o.no_eo_sigmas;
     if (!o.strips.empty()) strips = hp::parse_strip_list(o.strips, "--strips");
     if (!o.images.empty()) images = hp::parse_id_list(o.images, "--images");
     if (!o.control.empty()) control = hp::parse_id_list(o.control, "--control");
@@ -181,6 +183,11 @@ int run_calibrate(const CalibrateOptions& o) {
     if (run.two_step) {
       const hc::TwoStepResult& t = *run.two_step;
       report.notes.push_back(std::string("Two-step weights: ") + hc::to_string(t.weights) +
+                             "; covariance " + hc::to_string(t.covariance) +
+                             (t.covariance == hc::TwoStepCovariance::propagated
+                                  ? " (the AT's joint EO covariance, cross-image terms "
+                                    "included, and the navigation's sigmas)"
+                                  : "") +
                              "; variance factors (lever x y z, rotation x y z): " +
                              hc::format_fixed(t.variance_factor[0], 2) + " " +
                              hc::format_fixed(t.variance_factor[1], 2) + " " +
@@ -283,6 +290,10 @@ void add_calibrate_command(CLI::App& app) {
                   "one-step: estimate these interior parameters too, e.g. focal,x0,y0 (of "
                   "focal,x0,y0,k1,k2,k3,p1,p2); reported in calibration.json's parameters with "
                   "the focal / lever-z correlation");
+  cmd->add_flag("--no-eo-sigmas", o->no_eo_sigmas,
+                "one-step methods: no per-image EO covariances (eo.csv without sigmas); the "
+                "calibration's covariance then comes from a few solves with the factor instead "
+                "of the selected inversion of the whole system (faster on large blocks)");
   cmd->add_flag("--force", o->force, "replace a non-empty --out folder");
   cmd->add_flag("--quiet,-q", o->quiet, "no per-iteration progress");
   cmd->callback([o]() { throw CLI::RuntimeError(run_calibrate(*o)); });

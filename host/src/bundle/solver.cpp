@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <stdexcept>
 #include <string>
 
 #include "georef/host/bundle/forward_intersection.hpp"
@@ -134,7 +136,7 @@ class Engine {
       std::sort(r.begin(), r.end());
       r.erase(std::unique(r.begin(), r.end()), r.end());
     }
-    system_.set_pattern(std::move(rows));
+    system_->set_pattern(std::move(rows));
     pair_slot_start_.assign(n_points_ + 1, 0);
     pair_slot_.clear();
     pair_slot_.reserve(pairs);
@@ -144,17 +146,17 @@ class Engine {
         for (std::size_t b = a + 1; b < b1; ++b) {
           const std::uint32_t ia = obs[point_obs_[a]].image, ib = obs[point_obs_[b]].image;
           pair_slot_.push_back(
-              static_cast<std::uint32_t>(system_.slot(std::min(ia, ib), std::max(ia, ib))));
+              static_cast<std::uint32_t>(system_->slot(std::min(ia, ib), std::max(ia, ib))));
         }
       }
       pair_slot_start_[j + 1] = pair_slot_.size();
     }
     if (pb_.has_interior_unknowns()) {
-      io_ab_slot_ = system_.slot(io_a_block_, io_a_block_ + 1);
+      io_ab_slot_ = system_->slot(io_a_block_, io_a_block_ + 1);
       io_slot_.resize(n_images_);
       for (std::size_t k = 0; k < n_images_; ++k) {
         const auto i = static_cast<std::uint32_t>(k);
-        io_slot_[k] = {system_.slot(i, io_a_block_), system_.slot(i, io_a_block_ + 1)};
+        io_slot_[k] = {system_->slot(i, io_a_block_), system_->slot(i, io_a_block_ + 1)};
       }
     }
   }
@@ -288,7 +290,7 @@ class Engine {
   bool build(const std::vector<Pose>& poses, const std::vector<Eigen::Vector3d>& points,
              const Globals& g, double lambda) {
     const auto& obs = pb_.image_observations();
-    system_.set_zero();
+    system_->set_zero();
     g_pose_.setZero(static_cast<Eigen::Index>(6 * n_blocks_));
     u_diag_.setZero(static_cast<Eigen::Index>(6 * n_blocks_));
     v_inv_.resize(n_points_);
@@ -297,7 +299,7 @@ class Engine {
     detail::PosePriorResidual rp;
     for (const auto& p : pb_.pose_priors()) {
       rp.evaluate(poses[p.image], p.observed, p.sqrt_weight);
-      system_.block(system_.diagonal_slot(p.image)) += rp.J_pose.transpose() * rp.J_pose;
+      system_->block(system_->diagonal_slot(p.image)) += rp.J_pose.transpose() * rp.J_pose;
       u_diag_.segment<6>(6 * p.image) += rp.J_pose.colwise().squaredNorm().transpose();
       g_pose_.segment<6>(6 * p.image) -= rp.J_pose.transpose() * rp.e;
     }
@@ -324,18 +326,18 @@ class Engine {
           return false;
         }
         W_[q] = r.J_pose.transpose() * r.J_point;
-        system_.block(system_.diagonal_slot(o.image)) += r.J_pose.transpose() * r.J_pose;
+        system_->block(system_->diagonal_slot(o.image)) += r.J_pose.transpose() * r.J_pose;
         u_diag_.segment<6>(6 * o.image) += r.J_pose.colwise().squaredNorm().transpose();
         g_pose_.segment<6>(6 * o.image) -= r.J_pose.transpose() * r.e;
         V += r.J_point.transpose() * r.J_point;
         gp -= r.J_point.transpose() * r.e;
         if (self_cal) {
           split_io(r, &Ja, &Jb);
-          system_.block(system_.diagonal_slot(io_a_block_)) += Ja.transpose() * Ja;
-          system_.block(io_ab_slot_) += Ja.transpose() * Jb;
-          system_.block(system_.diagonal_slot(iob)) += Jb.transpose() * Jb;
-          system_.block(io_slot_[o.image].first) += r.J_pose.transpose() * Ja;
-          system_.block(io_slot_[o.image].second) += r.J_pose.transpose() * Jb;
+          system_->block(system_->diagonal_slot(io_a_block_)) += Ja.transpose() * Ja;
+          system_->block(io_ab_slot_) += Ja.transpose() * Jb;
+          system_->block(system_->diagonal_slot(iob)) += Jb.transpose() * Jb;
+          system_->block(io_slot_[o.image].first) += r.J_pose.transpose() * Ja;
+          system_->block(io_slot_[o.image].second) += r.J_pose.transpose() * Jb;
           g_pose_.segment<6>(ga) -= Ja.transpose() * r.e;
           g_pose_.segment<6>(ga + 6) -= Jb.transpose() * r.e;
           u_diag_.segment<6>(ga) += Ja.colwise().squaredNorm().transpose();
@@ -370,18 +372,18 @@ class Engine {
         T_[q] = W_[q] * Vinv;
         const std::uint32_t iq = obs[point_obs_[b0 + q]].image;
         g_pose_.segment<6>(6 * iq) -= T_[q] * gp;
-        system_.block(system_.diagonal_slot(iq)).noalias() -= T_[q] * W_[q].transpose();
+        system_->block(system_->diagonal_slot(iq)).noalias() -= T_[q] * W_[q].transpose();
       }
       if (self_cal) {
         const Matrix63 Ta = Wa * Vinv, Tb = Wb * Vinv;
         for (std::size_t q = 0; q < m; ++q) {
           const std::uint32_t iq = obs[point_obs_[b0 + q]].image;
-          system_.block(io_slot_[iq].first).noalias() -= T_[q] * Wa.transpose();
-          system_.block(io_slot_[iq].second).noalias() -= T_[q] * Wb.transpose();
+          system_->block(io_slot_[iq].first).noalias() -= T_[q] * Wa.transpose();
+          system_->block(io_slot_[iq].second).noalias() -= T_[q] * Wb.transpose();
         }
-        system_.block(system_.diagonal_slot(io_a_block_)).noalias() -= Ta * Wa.transpose();
-        system_.block(io_ab_slot_).noalias() -= Ta * Wb.transpose();
-        system_.block(system_.diagonal_slot(iob)).noalias() -= Tb * Wb.transpose();
+        system_->block(system_->diagonal_slot(io_a_block_)).noalias() -= Ta * Wa.transpose();
+        system_->block(io_ab_slot_).noalias() -= Ta * Wb.transpose();
+        system_->block(system_->diagonal_slot(iob)).noalias() -= Tb * Wb.transpose();
         g_pose_.segment<6>(ga) -= Ta * gp;
         g_pose_.segment<6>(ga + 6) -= Tb * gp;
       }
@@ -390,9 +392,9 @@ class Engine {
         for (std::size_t p = q + 1; p < m; ++p, ++slot) {
           const std::uint32_t ip = obs[point_obs_[b0 + p]].image;
           if (iq < ip) {
-            system_.block(*slot).noalias() -= T_[q] * W_[p].transpose();
+            system_->block(*slot).noalias() -= T_[q] * W_[p].transpose();
           } else {
-            system_.block(*slot).noalias() -= T_[p] * W_[q].transpose();
+            system_->block(*slot).noalias() -= T_[p] * W_[q].transpose();
           }
         }
       }
@@ -400,7 +402,7 @@ class Engine {
     // Damping of the reduced matrix by its own diagonal (scale-invariant like Marquardt's).
     if (lambda > 0.0) {
       for (std::size_t i = 0; i < n_blocks_; ++i) {
-        Matrix6d& d = system_.block(system_.diagonal_slot(static_cast<std::uint32_t>(i)));
+        Matrix6d& d = system_->block(system_->diagonal_slot(static_cast<std::uint32_t>(i)));
         d.diagonal() *= 1.0 + lambda;
       }
     }
@@ -425,9 +427,9 @@ class Engine {
           for (int y = 0; y < r.blocks; ++y) {
             const std::uint32_t b = r.block[y];
             if (a < b) {
-              system_.block(system_.slot(a, b)) += r.J[x].transpose() * r.J[y];
+              system_->block(system_->slot(a, b)) += r.J[x].transpose() * r.J[y];
             } else if (a == b) {
-              system_.block(system_.diagonal_slot(a)) += r.J[x].transpose() * r.J[x];
+              system_->block(system_->diagonal_slot(a)) += r.J[x].transpose() * r.J[x];
             }
           }
         }
@@ -437,12 +439,12 @@ class Engine {
       detail::MountPriorResidual rm;
       rm.evaluate(g.mount, pb_.mount_prior()->observed, pb_.mount_prior()->inv_sigma);
       const Eigen::Index gm = 6 * static_cast<Eigen::Index>(mount_block_);
-      system_.block(system_.diagonal_slot(mount_block_)) += rm.J_mount.transpose() * rm.J_mount;
+      system_->block(system_->diagonal_slot(mount_block_)) += rm.J_mount.transpose() * rm.J_mount;
       g_pose_.segment<6>(gm) -= rm.J_mount.transpose() * rm.e;
       u_diag_.segment<6>(gm) += rm.J_mount.colwise().squaredNorm().transpose();
     }
     const auto hold = [&](std::uint32_t block, int first) {
-      Matrix6d& d = system_.block(system_.diagonal_slot(block));
+      Matrix6d& d = system_->block(system_->diagonal_slot(block));
       for (int c = first; c < 6; ++c) {
         d(c, c) += 1.0;
         u_diag_(6 * static_cast<Eigen::Index>(block) + c) += 1.0;
@@ -456,7 +458,7 @@ class Engine {
         if (est[static_cast<std::size_t>(k)]) continue;
         const std::uint32_t block = io_a_block_ + (k < 6 ? 0 : 1);
         const int c = k < 6 ? k : k - 6;
-        system_.block(system_.diagonal_slot(block))(c, c) += 1.0;
+        system_->block(system_->diagonal_slot(block))(c, c) += 1.0;
         u_diag_(6 * static_cast<Eigen::Index>(block) + c) += 1.0;
       }
       hold(io_a_block_ + 1, 2);
@@ -504,7 +506,8 @@ class Engine {
   std::vector<double> inv_sigma_;
   std::vector<std::size_t> pair_slot_start_;
   std::vector<std::size_t> pair_slot_;
-  detail::ReducedCameraSystem system_;
+  std::shared_ptr<detail::ReducedCameraSystem> system_ =
+      std::make_shared<detail::ReducedCameraSystem>();
   Eigen::VectorXd g_pose_, u_diag_;
   std::vector<Eigen::Matrix3d> v_inv_;
   std::vector<Eigen::Vector3d> g_point_;
@@ -570,6 +573,27 @@ bool initial_points(const Problem& pb, const Options& opt, std::vector<Eigen::Ve
 }
 
 }  // namespace
+
+PoseFunctionalCovariance::PoseFunctionalCovariance(
+    std::shared_ptr<detail::ReducedCameraSystem> system, std::size_t n_images, double scale)
+    : system_(std::move(system)), n_images_(n_images), scale_(scale) {}
+
+Eigen::MatrixXd PoseFunctionalCovariance::operator()(const Eigen::MatrixXd& G) const {
+  if (G.rows() != static_cast<Eigen::Index>(6 * n_images_)) {
+    throw std::invalid_argument("bundle: pose functionals with " + std::to_string(G.rows()) +
+                                " rows for " + std::to_string(n_images_) +
+                                " images (6 per image expected)");
+  }
+  const auto n_rows = static_cast<Eigen::Index>(6 * system_->blocks());
+  Eigen::MatrixXd QG(G.rows(), G.cols());
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n_rows);
+  for (Eigen::Index k = 0; k < G.cols(); ++k) {
+    rhs.head(G.rows()) = G.col(k);
+    QG.col(k) = system_->solve(rhs).head(G.rows());
+  }
+  const Eigen::MatrixXd c = G.transpose() * QG;
+  return scale_ * 0.5 * (c + c.transpose());
+}
 
 Solution solve(const Problem& problem, const Options& options) {
   Solution sol;
@@ -693,7 +717,7 @@ Solution solve(const Problem& problem, const Options& options) {
     }
     info.seconds_schur = seconds_since(t0);
     const auto t1 = Clock::now();
-    const long bad = engine.system_.factorize(&engine.u_diag_);
+    const long bad = engine.system_->factorize(&engine.u_diag_);
     info.seconds_factorize = seconds_since(t1);
     if (bad >= 0) {
       if (lambda == 0.0) {
@@ -703,7 +727,7 @@ Solution solve(const Problem& problem, const Options& options) {
       lambda *= 10.0;
       continue;
     }
-    const Eigen::VectorXd d_pose = engine.system_.solve(engine.g_pose_);
+    const Eigen::VectorXd d_pose = engine.system_->solve(engine.g_pose_);
     engine.back_substitute(poses, points, globals, d_pose, &d_point);
     double max_pos = 0.0, max_ang = 0.0;
     for (std::size_t i = 0; i < n_images; ++i) {
@@ -853,32 +877,58 @@ Solution solve(const Problem& problem, const Options& options) {
       not_positive(engine.failure_.message);
       return sol;
     }
-    const long bad = engine.system_.factorize(&engine.u_diag_);
+    const long bad = engine.system_->factorize(&engine.u_diag_);
     if (bad >= 0) {
       not_positive(pivot_message(bad));
       return sol;
     }
   }
-  engine.system_.compute_selected_inverse();
   const double s2 = sol.redundancy > 0 ? sol.sigma0 * sol.sigma0 : 1.0;
-  sol.cov_pose.resize(n_images);
-  for (std::size_t i = 0; i < n_images; ++i) {
-    const auto ii = static_cast<std::uint32_t>(i);
-    const Matrix6d c = engine.system_.inverse_block(ii, ii);
-    sol.cov_pose[i] = s2 * 0.5 * (c + c.transpose());
+  const auto n_rows = static_cast<Eigen::Index>(6 * engine.system_->blocks());
+  if (options.keep_factor) {
+    sol.pose_functional_covariance =
+        std::make_shared<PoseFunctionalCovariance>(engine.system_, n_images, s2);
+  }
+  // Blocks of S^-1 with a global block among (i, k): from the selected inversion, or from the
+  // solves S x = e_j for the global unknowns' columns j (compute_pose_covariance off).
+  Eigen::MatrixXd global_columns;
+  if (options.compute_pose_covariance) {
+    engine.system_->compute_selected_inverse();
+  } else {
+    const Eigen::Index first = static_cast<Eigen::Index>(6 * n_images);
+    global_columns.resize(n_rows, n_rows - first);
+    Eigen::VectorXd e = Eigen::VectorXd::Zero(n_rows);
+    for (Eigen::Index j = first; j < n_rows; ++j) {
+      e[j] = 1.0;
+      global_columns.col(j - first) = engine.system_->solve(e);
+      e[j] = 0.0;
+    }
+  }
+  const auto inverse_block = [&](std::uint32_t i, std::uint32_t k) -> Matrix6d {
+    if (options.compute_pose_covariance) return engine.system_->inverse_block(i, k);
+    return global_columns.block<6, 6>(6 * static_cast<Eigen::Index>(i),
+                                      6 * static_cast<Eigen::Index>(k - n_images));
+  };
+  if (options.compute_pose_covariance) {
+    sol.cov_pose.resize(n_images);
+    for (std::size_t i = 0; i < n_images; ++i) {
+      const auto ii = static_cast<std::uint32_t>(i);
+      const Matrix6d c = engine.system_->inverse_block(ii, ii);
+      sol.cov_pose[i] = s2 * 0.5 * (c + c.transpose());
+    }
   }
   if (has_mount) {
     const auto m = static_cast<std::uint32_t>(n_images);
-    const Matrix6d c = engine.system_.inverse_block(m, m);
+    const Matrix6d c = inverse_block(m, m);
     sol.cov_mount = s2 * 0.5 * (c + c.transpose());
     if (problem.has_sync_offset()) {
-      sol.sigma_sync_offset_s = std::sqrt(s2 * engine.system_.inverse_block(m + 1, m + 1)(0, 0));
-      sol.cov_mount_sync_offset = s2 * engine.system_.inverse_block(m, m + 1).col(0);
+      sol.sigma_sync_offset_s = std::sqrt(s2 * inverse_block(m + 1, m + 1)(0, 0));
+      sol.cov_mount_sync_offset = s2 * inverse_block(m, m + 1).col(0);
     }
     const std::uint32_t s0 = m + 1 + (problem.has_sync_offset() ? 1 : 0);
     for (std::size_t k = 0; k < problem.strip_drifts().size(); ++k) {
       const auto b = s0 + static_cast<std::uint32_t>(k);
-      Matrix6d cs = engine.system_.inverse_block(b, b);
+      Matrix6d cs = inverse_block(b, b);
       cs = s2 * 0.5 * (cs + cs.transpose());
       if (!problem.strip_drifts()[k].drift) {
         cs.bottomRows<3>().setZero();
@@ -890,10 +940,10 @@ Solution solve(const Problem& problem, const Options& options) {
   if (problem.has_interior_unknowns()) {
     const auto a = engine.io_a_block_;
     Eigen::Matrix<double, 12, 12> c;
-    c.topLeftCorner<6, 6>() = engine.system_.inverse_block(a, a);
-    c.topRightCorner<6, 6>() = engine.system_.inverse_block(a, a + 1);
+    c.topLeftCorner<6, 6>() = inverse_block(a, a);
+    c.topRightCorner<6, 6>() = inverse_block(a, a + 1);
     c.bottomLeftCorner<6, 6>() = c.topRightCorner<6, 6>().transpose();
-    c.bottomRightCorner<6, 6>() = engine.system_.inverse_block(a + 1, a + 1);
+    c.bottomRightCorner<6, 6>() = inverse_block(a + 1, a + 1);
     const std::array<int, 8> at{0, 1, 2, 3, 4, 5, 6, 7};
     for (int x = 0; x < 8; ++x) {
       for (int y = 0; y < 8; ++y) {
@@ -905,8 +955,8 @@ Solution solve(const Problem& problem, const Options& options) {
     if (has_mount) {
       const auto m = static_cast<std::uint32_t>(n_images);
       Eigen::Matrix<double, 6, 12> cm;
-      cm.leftCols<6>() = engine.system_.inverse_block(m, a);
-      cm.rightCols<6>() = engine.system_.inverse_block(m, a + 1);
+      cm.leftCols<6>() = inverse_block(m, a);
+      cm.rightCols<6>() = inverse_block(m, a + 1);
       for (int y = 0; y < 8; ++y) {
         sol.cov_mount_interior.col(y) = problem.interior_unknowns()[static_cast<std::size_t>(y)]
                                             ? Vector6d(s2 * cm.col(y))
@@ -916,13 +966,14 @@ Solution solve(const Problem& problem, const Options& options) {
     // The point covariances and redundancy numbers below omit the interior orientation's share.
     return sol;
   }
-  if (!options.compute_point_covariance) return sol;
+  if (!options.compute_point_covariance || !options.compute_pose_covariance) return sol;
   // With Z the cofactor blocks of the images (S^-1) and the point eliminated:
   //   Q_pp = V^-1 + V^-1 (sum_ab W_a^T Z_ab W_b) V^-1,   Q_(c_a) p = -(sum_b Z_ab W_b) V^-1.
   // Redundancy numbers of observation a (whitened Jacobian J_a = [J_c, J_p]):
   //   r_a = 1 - diag(J_a Q_a J_a^T), Q_a the joint cofactor of its image and point.
   sol.cov_point_L_m2.resize(n_points);
   sol.image_redundancy.assign(obs.size(), Eigen::Vector2d::Zero());
+  sol.image_redundancy_matrix.assign(obs.size(), Eigen::Matrix2d::Zero());
   sol.control_redundancy.assign(problem.control_points().size(), Eigen::Vector3d::Zero());
   std::vector<Matrix63> W, ZW;
   std::vector<Eigen::Matrix<double, 2, 6>> Jc;
@@ -949,9 +1000,9 @@ Solution solve(const Problem& problem, const Options& options) {
     const std::size_t k = W.size();
     Z.resize(k * k);
     for (std::size_t a = 0; a < k; ++a) {
-      Z[a * k + a] = engine.system_.inverse_block(img[a], img[a]);
+      Z[a * k + a] = engine.system_->inverse_block(img[a], img[a]);
       for (std::size_t b = a + 1; b < k; ++b) {
-        Z[a * k + b] = engine.system_.inverse_block(img[a], img[b]);
+        Z[a * k + b] = engine.system_->inverse_block(img[a], img[b]);
         Z[b * k + a] = Z[a * k + b].transpose();
       }
     }
@@ -970,6 +1021,7 @@ Solution solve(const Problem& problem, const Options& options) {
       const Eigen::Matrix2d cross = Jc[a] * Qcp * Jp[a].transpose();
       const Eigen::Matrix2d q = Jc[a] * Z[a * k + a] * Jc[a].transpose() + cross +
                                 cross.transpose() + Jp[a] * Qp * Jp[a].transpose();
+      sol.image_redundancy_matrix[index[a]] = Eigen::Matrix2d::Identity() - q;
       sol.image_redundancy[index[a]] = Eigen::Vector2d::Ones() - q.diagonal();
     }
     if (engine.control_of_point_[j] >= 0) {
@@ -986,7 +1038,7 @@ Solution solve(const Problem& problem, const Options& options) {
   for (const auto& p : problem.pose_priors()) {
     rp.evaluate(lin_poses[p.image], p.observed, p.sqrt_weight);
     const Matrix6d q =
-        rp.J_pose * engine.system_.inverse_block(p.image, p.image) * rp.J_pose.transpose();
+        rp.J_pose * engine.system_->inverse_block(p.image, p.image) * rp.J_pose.transpose();
     sol.pose_prior_redundancy.push_back(Vector6d::Ones() - q.diagonal());
   }
   return sol;

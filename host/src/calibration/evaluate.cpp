@@ -1,14 +1,44 @@
 #include "georef/host/calibration/evaluate.hpp"
 
 #include <cmath>
+#include <optional>
+#include <string>
 
 #include "georef/host/bundle/errors.hpp"
 #include "georef/host/bundle/forward_intersection.hpp"
+#include "georef/host/bundle/navigation.hpp"
 #include "georef/host/calibration/at.hpp"
+#include "georef/host/calibration/one_step.hpp"
 
 namespace georef::host::calibration {
 
 namespace hp = host::project;
+
+InteriorOrientation calibrated_interior(const InteriorOrientation& camera,
+                                        const hp::Calibration& calibration) {
+  InteriorOrientation io = camera;
+  double* const slot[8] = {&io.focal_mm,      &io.x0_mm,         &io.y0_mm,
+                           &io.distortion.k1, &io.distortion.k2, &io.distortion.k3,
+                           &io.distortion.p1, &io.distortion.p2};
+  const std::vector<std::string>& names = interior_parameter_names();
+  for (const hp::EstimatedParameter& p : calibration.parameters) {
+    for (std::size_t k = 0; k < names.size(); ++k) {
+      if (p.name == names[k]) *slot[k] = p.value;
+    }
+  }
+  if (!(io.focal_mm > 0.0) || !std::isfinite(io.focal_mm)) {
+    throw CalibrationError("calibration: parameters: focal: expected > 0 mm, got " +
+                           std::to_string(io.focal_mm));
+  }
+  return io;
+}
+
+std::optional<double> calibrated_sync_offset_s(const hp::Calibration& calibration) {
+  for (const hp::EstimatedParameter& p : calibration.parameters) {
+    if (p.name == "sync_offset") return 1e-3 * p.value;
+  }
+  return std::nullopt;
+}
 
 Evaluation evaluate(const hp::Project& project, const hp::Calibration& calibration,
                     const std::string& method) {
@@ -16,10 +46,36 @@ Evaluation evaluate(const hp::Project& project, const hp::Calibration& calibrati
   if (const core::ConfigCheck cc = mount.configure(calibration.mount()); !cc.ok()) {
     throw CalibrationError(std::string("calibration: ") + cc.field + ": expected " + cc.expected);
   }
+  const InteriorOrientation io = calibrated_interior(project.camera.io, calibration);
+  const std::optional<double> dt_s = calibrated_sync_offset_s(calibration);
   Evaluation e;
+  std::size_t without_rates = 0;
   for (std::size_t i = 0; i < project.images.size(); ++i) {
-    e.poses.push_back(navigation_pose(project, i, mount));
+    const hp::Image& im = project.images[i];
+    if (dt_s && im.v_n_mps && im.omega_b_radps) {
+      // The navigation is observed dt late (navigation.hpp: eps' = eps - dt [v; rph rates]):
+      // moved back along its velocity and angular rates to the exposure.
+      core::RollPitchHeading rph = im.rph;
+      const Eigen::Vector3d d_rph = *dt_s * bundle::rph_rate_jacobian(im.rph) * *im.omega_b_radps;
+      rph.roll_rad -= d_rph.x();
+      rph.pitch_rad -= d_rph.y();
+      rph.heading_rad -= d_rph.z();
+      const core::CameraPoseLocal c =
+          core::camera_pose_local(project.frame, im.imu, core::R_n_b_from_rph(rph), mount);
+      bundle::Pose pose;
+      pose.p_c_L =
+          c.p_c_L - *dt_s * project.frame.R_L_n(im.imu.lat_rad, im.imu.lon_rad) * *im.v_n_mps;
+      pose.R_L_c = c.R_L_c;
+      e.poses.push_back(pose);
+    } else {
+      if (dt_s) ++without_rates;
+      e.poses.push_back(navigation_pose(project, i, mount));
+    }
     e.eo.push_back(eo_row(project, i, e.poses.back(), nullptr));
+  }
+  if (without_rates > 0) {
+    e.warnings.push_back("sync offset not applied to " + std::to_string(without_rates) +
+                         " image(s) without velocity and body rates in nav.csv");
   }
   // Rays of every ground point.
   std::vector<std::vector<bundle::RayObservation>> rays(project.ground_points.size());
@@ -40,7 +96,7 @@ Evaluation evaluate(const hp::Project& project, const hp::Calibration& calibrati
     if (gp.role != hp::Role::check || rays[g].empty()) continue;
     bundle::Intersection x;
     try {
-      x = bundle::intersect_point(project.camera.io, gp.id, rays[g]);
+      x = bundle::intersect_point(io, gp.id, rays[g]);
     } catch (const bundle::InputError& err) {
       throw CalibrationError(err.what());
     }

@@ -28,7 +28,11 @@ std::shared_ptr<const AtResult> cached_at(const hp::Project& selected, const Met
   if (cache != nullptr && cache->at) return cache->at;
   AtOptions at_options;
   at_options.nominal_mount = o.nominal_mount;
-  auto at = std::make_shared<const AtResult>(run_at(selected, at_options, o.solver));
+  // The factor is kept for the two-step's propagated covariance (cross-image AT covariances).
+  bundle::Options solver = o.solver;
+  solver.keep_factor = true;
+  solver.compute_pose_covariance = true;  // the two-step weights by the EO covariances
+  auto at = std::make_shared<const AtResult>(run_at(selected, at_options, solver));
   if (cache != nullptr) cache->at = at;
   return at;
 }
@@ -139,7 +143,8 @@ MethodRun run_method(const std::string& method, const hp::Project& selected, con
     r.control_points = r.calibration->control_points.size();
     r.note = at_line(*r.at) + "; two-step " + to_string(r.two_step->weights) + " weights, " +
              std::to_string(r.two_step->iterations) + " iterations" +
-             (r.two_step->converged ? "" : " (not converged)");
+             (r.two_step->converged ? "" : " (not converged)") + ", " +
+             to_string(r.two_step->covariance) + " covariance";
     r.warnings = r.at->at.warnings;
     r.seconds = seconds_since(t0);
     return r;

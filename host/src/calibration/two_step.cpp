@@ -19,6 +19,10 @@ const char* to_string(TwoStepWeights weights) {
   return weights == TwoStepWeights::full ? "full" : "diagonal";
 }
 
+const char* to_string(TwoStepCovariance covariance) {
+  return covariance == TwoStepCovariance::propagated ? "propagated" : "independent-images";
+}
+
 const std::vector<std::string>& calibration_parameter_names() {
   static const std::vector<std::string> names{"boresight_omega", "boresight_phi", "boresight_kappa",
                                               "lever_x",         "lever_y",       "lever_z"};
@@ -35,7 +39,8 @@ TwoStepResult two_step(const hp::Project& project, const AtResult& at,
   TwoStepResult r;
   r.weights = options.weights;
   r.images.resize(n);
-  std::vector<Matrix6d> W(n);
+  std::vector<Matrix6d> W(n), T_of(n), cov_nav(n, Matrix6d::Zero());
+  bool every_image_has_nav_sigmas = true;
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t pi = at.at.project_image[i];
     const hp::Image& im = project.images[pi];
@@ -52,6 +57,8 @@ TwoStepResult two_step(const hp::Project& project, const AtResult& at,
     T.topLeftCorner<3, 3>() = R_b_L;
     T.bottomRightCorner<3, 3>().setIdentity();
     d.cov = T * s.cov_pose[i] * T.transpose();
+    T_of[i] = T;
+    every_image_has_nav_sigmas = every_image_has_nav_sigmas && im.sigmas.has_value();
     if (options.navigation_covariance && im.sigmas) {
       const hp::NavSigmas& ns = *im.sigmas;
       // Position: the IMU position error (NED sigmas) enters a_b as -R_b_L dp_imu_L. (The
@@ -60,7 +67,7 @@ TwoStepResult two_step(const hp::Project& project, const AtResult& at,
       const Eigen::Vector3d var_ned(ns.north_m * ns.north_m, ns.east_m * ns.east_m,
                                     ns.down_m * ns.down_m);
       const Eigen::Matrix3d R_b_n = R_b_L * R_L_n;
-      d.cov.topLeftCorner<3, 3>() += R_b_n * var_ned.asDiagonal() * R_b_n.transpose();
+      cov_nav[i].topLeftCorner<3, 3>() = R_b_n * var_ned.asDiagonal() * R_b_n.transpose();
       // Attitude: R_n_b(rph + e) = R_n_b exp([E e]x), E the body-frame rate matrix of the
       // aerospace sequence; in R_b_c_i = R_b_n(nav) R_n_c this is R_b_c exp(-[R_c_b E e]x).
       const double sr = std::sin(im.rph.roll_rad), cr = std::cos(im.rph.roll_rad);
@@ -70,7 +77,8 @@ TwoStepResult two_step(const hp::Project& project, const AtResult& at,
       const Eigen::Vector3d var_rph(ns.roll_rad * ns.roll_rad, ns.pitch_rad * ns.pitch_rad,
                                     ns.heading_rad * ns.heading_rad);
       const Eigen::Matrix3d M = d.R_b_c.transpose() * E;
-      d.cov.bottomRightCorner<3, 3>() += M * var_rph.asDiagonal() * M.transpose();
+      cov_nav[i].bottomRightCorner<3, 3>() = M * var_rph.asDiagonal() * M.transpose();
+      d.cov += cov_nav[i];
     }
     d.cov = 0.5 * (d.cov + d.cov.transpose()).eval();
     if (options.weights == TwoStepWeights::diagonal) {
@@ -147,6 +155,21 @@ TwoStepResult two_step(const hp::Project& project, const AtResult& at,
     }
     r.variance_factor.setConstant(sum / (6.0 * dof));
     r.cov = r.variance_factor[0] * Ninv;
+  }
+  // Propagated: x = sum_i A_i d_i, A_i = N^-1 W_i, with the AT's joint covariance (cross-image
+  // terms included, from the kept factor) and the navigation's a priori sigmas.
+  r.covariance = TwoStepCovariance::independent_images;
+  if (options.propagate_covariance && s.pose_functional_covariance &&
+      options.navigation_covariance && every_image_has_nav_sigmas) {
+    Eigen::MatrixXd G(static_cast<Eigen::Index>(6 * n), 6);
+    Matrix6d cov = Matrix6d::Zero();
+    for (std::size_t i = 0; i < n; ++i) {
+      const Matrix6d A = Ninv * W[i];
+      G.middleRows<6>(static_cast<Eigen::Index>(6 * i)) = (A * T_of[i]).transpose();
+      cov += A * cov_nav[i] * A.transpose();
+    }
+    r.cov = cov + (*s.pose_functional_covariance)(G);
+    r.covariance = TwoStepCovariance::propagated;
   }
   r.cov = 0.5 * (r.cov + r.cov.transpose()).eval();
 

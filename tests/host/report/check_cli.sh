@@ -64,6 +64,17 @@ done
 "$G" calibrate "$W/sim" --method one-step --sync-offset --lever-prior-m -0.187,-0.05,0.275 \
     --out "$W/cal-sync" -q > "$W/cal-sync.log" 2>&1 || { cat "$W/cal-sync.log"; fail "calibrate --sync-offset"; }
 grep -q '"sync_offset"' "$W/cal-sync/calibration.json" || fail "no sync_offset in calibration.json"
+# --no-eo-sigmas: the same calibration and sigmas (solves instead of the selected inversion; 1e-6
+# relative covers the file's digits), eo.csv without sigmas.
+"$G" calibrate "$W/sim" --method one-step --no-eo-sigmas --out "$W/cal-light" -q > "$W/cal-light.log" 2>&1 \
+    || { cat "$W/cal-light.log"; fail "calibrate --no-eo-sigmas"; }
+python3 - "$W/cal-one-step/calibration.json" "$W/cal-light/calibration.json" <<'PY' || fail "--no-eo-sigmas: calibration differs"
+import json, sys
+a, b = (json.load(open(f)) for f in sys.argv[1:3])
+for k in ("boresight_opk_deg", "boresight_sigma_mgon", "lever_arm_m", "lever_arm_sigma_m"):
+    for x, y in zip(a[k], b[k]):
+        assert abs(x - y) <= 1e-6 * max(1.0, abs(x)), (k, x, y)
+PY
 "$G" calibrate "$W/sim" --method two-step --sync-offset -q --out "$W/x" 2> "$W/usage2.err"
 [ $? -eq 2 ] && [ "$(wc -l < "$W/usage2.err")" -eq 1 ] && [ ! -e "$W/x" ] || fail "--sync-offset with two-step: not a usage error"
 "$G" calibrate "$W/sim" --method bogus -q --out "$W/x" 2> /dev/null; [ $? -eq 2 ] || fail "bad --method: exit"

@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -49,9 +50,39 @@ struct Options {
   double initial_lambda = 1e-4;
   bool compute_covariance = true;        ///< EO 6x6 of every image
   bool compute_point_covariance = true;  ///< 3x3 of every point (needs compute_covariance)
+  /// false: only the global blocks' covariances (mount, sync offset, strips, interior) and the
+  /// pose functionals below, by solves with the factor (a few per global unknown) instead of the
+  /// selected inversion of the whole reduced system; cov_pose, point covariances and redundancy
+  /// numbers then stay empty. For a calibration whose per-image EO sigmas are not wanted.
+  bool compute_pose_covariance = true;
+  /// Keep the reduced system's factor in Solution::pose_functional_covariance (memory: the
+  /// factor's, about that of the solve) for covariances of functions of several images' poses.
+  bool keep_factor = false;
   /// Initial point coordinates: rays whose largest angle is below this are not intersected.
   double min_intersection_angle_deg = 1.0;
   std::function<void(const IterationInfo&)> on_iteration;
+};
+
+namespace detail {
+class ReducedCameraSystem;
+}
+
+/// The factor of the reduced camera system at the solution, kept by solve() on request
+/// (Options::keep_factor). Answers the covariance of linear functionals g_k^T dx of the image
+/// poses with K solves (no inverse formed), which per-image 6x6 covariances cannot give.
+class PoseFunctionalCovariance {
+ public:
+  PoseFunctionalCovariance(std::shared_ptr<detail::ReducedCameraSystem> system,
+                           std::size_t n_images, double scale);
+  /// G: 6 N x K, row 6 i + d for image i's increment d in the order of pose.hpp. Returns
+  /// G^T Q_xx G (K x K), scaled by sigma0^2 like cov_pose. Throws std::invalid_argument when G
+  /// does not have 6 N rows.
+  [[nodiscard]] Eigen::MatrixXd operator()(const Eigen::MatrixXd& G) const;
+
+ private:
+  std::shared_ptr<detail::ReducedCameraSystem> system_;  // solve() is not const: scratch
+  std::size_t n_images_ = 0;
+  double scale_ = 1.0;
 };
 
 enum class Termination {
@@ -97,6 +128,9 @@ struct Solution {
   // A posteriori covariances (scaled by sigma0^2; by 1 when redundancy is 0), empty when not
   // computed. cov_pose[i] in the increment order of pose.hpp; cov_point_L_m2[j] in L.
   std::vector<Matrix6d> cov_pose;
+  /// With Options::keep_factor (and compute_covariance): covariances of linear functionals of the
+  /// image poses, the images' cross-covariances included.
+  std::shared_ptr<const PoseFunctionalCovariance> pose_functional_covariance;
   std::vector<Eigen::Matrix3d> cov_point_L_m2;
   /// The mount's 6x6 (increment order of navigation.hpp), when the problem has a mount.
   Matrix6d cov_mount = Matrix6d::Zero();
@@ -122,6 +156,9 @@ struct Solution {
   // component, for data snooping: w = v / (sigma sqrt(r)). Computed with the point covariances.
   // A free control axis (sigma = inf) has 0.
   std::vector<Eigen::Vector2d> image_redundancy;
+  /// The whole 2x2 of Q_vv P per image observation (whitened: symmetric, eigenvalues in [0, 1],
+  /// its diagonal is image_redundancy), for the joint test of an image point's two coordinates.
+  std::vector<Eigen::Matrix2d> image_redundancy_matrix;
   std::vector<Eigen::Vector3d> control_redundancy;
   std::vector<Vector6d> pose_prior_redundancy;
 

@@ -2,9 +2,12 @@
 // navigation of every image of the block (core's chain, seed eq. 3), every check point is
 // forward-intersected from the resulting EO with all images that see it (bundle's
 // intersect_point), and the differences to the surveyed coordinates give RMS, mean and std per
-// kind and axis (checkpoint_statistics), with the intersections' joint sigma0.
+// kind and axis (checkpoint_statistics), with the intersections' joint sigma0. A calibration
+// that estimated the interior orientation (self-calibration) or a sync offset is applied with
+// them; strip shifts and drifts are errors of one flight's GNSS solution and are not.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,6 +30,15 @@ struct Evaluation {
   std::size_t image_points = 0;  ///< rays used
   project::Summary summary;
 };
+
+/// The camera of `camera` with the calibration's self-calibrated interior parameters (its
+/// `parameters` named focal, x0, y0, k1, k2, k3, p1, p2; others kept). CalibrationError for a
+/// focal length that is not positive.
+InteriorOrientation calibrated_interior(const InteriorOrientation& camera,
+                                        const project::Calibration& calibration);
+
+/// The calibration's `sync_offset` parameter (ms in the file) in s, if it has one.
+std::optional<double> calibrated_sync_offset_s(const project::Calibration& calibration);
 
 /// Evaluates `calibration` on `project` (its check points: role check). `method` goes to the
 /// summary. Throws CalibrationError for a mount core refuses.

@@ -21,6 +21,14 @@
 //  - full: W_i = (T C T^T)_i^-1, one variance factor s^2 = sum v^T W v / (6 (n - 1)),
 //    Cov = s^2 (sum W)^-1.
 // Inter-image correlations (of the AT and of the navigation, seed eq. 4) are neglected by both.
+//
+// The estimate's covariance ("propagated", the default when the AT kept its factor -- run_at's
+// solver option keep_factor -- and every image has navigation sigmas): the estimate is linear in
+// the discrepancies, x = sum_i A_i d_i, so Cov = G^T Q_AT G + sum_i A_i N_i A_i^T with G the
+// stacked (A_i T_i)^T, Q_AT the AT's joint EO covariance (its cross-image terms included: the
+// common datum and height errors of neighbouring images, which no per-image 6x6 expresses) and
+// N_i the navigation's a priori covariance. The variance factors above are then reported but do
+// not scale it. Otherwise ("independent-images") the formulas above.
 #pragma once
 
 #include <array>
@@ -40,6 +48,10 @@ namespace georef::host::calibration {
 enum class TwoStepWeights { diagonal, full };
 const char* to_string(TwoStepWeights weights);
 
+/// How TwoStepResult::cov was obtained (see the file comment).
+enum class TwoStepCovariance { independent_images, propagated };
+const char* to_string(TwoStepCovariance covariance);
+
 struct TwoStepOptions {
   TwoStepWeights weights = TwoStepWeights::diagonal;
   int max_iterations = 30;
@@ -51,6 +63,8 @@ struct TwoStepOptions {
   /// discrepancies' real scatter and the reported sigmas are off by up to a factor ~1.7 (measured,
   /// docs/calibration.md).
   bool navigation_covariance = true;
+  /// Propagate the AT's joint covariance when it is available (see the file comment).
+  bool propagate_covariance = true;
 };
 
 /// One image's discrepancy (its observation of the mount).
@@ -69,8 +83,10 @@ struct TwoStepResult {
   TwoStepWeights weights = TwoStepWeights::diagonal;
   Eigen::Matrix3d R_b_c = Eigen::Matrix3d::Identity();
   Eigen::Vector3d lever_b_m = Eigen::Vector3d::Zero();
-  /// Covariance of [lever (m), dtheta_c (rad)] (internal order), scaled by the variance factors.
+  /// Covariance of [lever (m), dtheta_c (rad)] (internal order): propagated, or scaled by the
+  /// variance factors (see `covariance`).
   bundle::Matrix6d cov = bundle::Matrix6d::Zero();
+  TwoStepCovariance covariance = TwoStepCovariance::independent_images;
   /// A-posteriori variance factors per component (internal order); all equal for `full`.
   bundle::Vector6d variance_factor = bundle::Vector6d::Ones();
   /// FORMATS.md order: boresight omega, phi, kappa (rad) of R_b_c, lever x, y, z (m).
