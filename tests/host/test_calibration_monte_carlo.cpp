@@ -1,11 +1,11 @@
-// Monte Carlo of the two-step method: over 20 seeds, the reported sigmas must agree with the
-// spread of the estimates (ratio 0.7-1.4; with 20 runs the sample std has a relative sigma of
-// ~16 %). The navigation errors are made uncorrelated in time (correlation time 1 ms): the
-// two-step weighted mean treats the images as independent observations of the mount, which they
-// are not when the INS errors are correlated over minutes (seed eq. 4; T = 600 s leaves only a
-// few independent error samples per flight and the spread is then several times the reported
-// sigma -- the correlated model is a later issue). A smaller block than pavia (4 east-west lines
-// of 10, 2 cross lines of 10; ~70 images) keeps the test below a minute in Debug.
+// Monte Carlo of the calibration methods: the reported sigmas must agree with the spread of the
+// estimates (ratio 0.7-1.4). The two-step over 60 seeds (the ratio's relative sigma ~9 %) with
+// the navigation errors uncorrelated in time (correlation time 1 ms): its weighted mean treats the
+// navigation of the images as independent, which it is not when the INS errors are correlated
+// over minutes (seed eq. 4; T = 600 s leaves only a few independent error samples per flight --
+// the correlated methods below model that). Its covariance is propagated with the AT's joint EO
+// covariance (cross-image terms). A smaller block than pavia (4 east-west lines of 10, 2 cross
+// lines of 10; ~90 images) keeps the tests below a minute in Debug.
 #include <gtest/gtest.h>
 
 #include <cmath>
