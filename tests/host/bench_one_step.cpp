@@ -11,10 +11,12 @@
 // (default), or the two-step estimate of the same block (computed in a child beforehand, not
 // timed). Both solvers get the same start.
 //
-// georef: hc::one_step as `georef calibrate --method one-step` runs it (uncorrelated navigation,
-// the mount's covariance by selected inversion, no point covariances), timed from the Project to
-// the estimate (building the bundle problem and the initial points included); also without any
-// covariance ("adjustment only"), and one-step-corr (T = 600 s, georef only).
+// georef: hc::one_step as `georef calibrate --method one-step --no-eo-sigmas` runs it
+// (uncorrelated navigation, the mount's covariance by solves with the factor, no EO or point
+// covariances), timed from the Project to the estimate (building the bundle problem and the
+// initial points included); also with every EO's covariance (selected inversion, as plain
+// `georef calibrate` for eo.csv's sigmas), without any covariance ("adjustment only"), and
+// one-step-corr (T = 600 s, georef only).
 //
 // Ceres: the same bundle::Problem, built in the Ceres child exactly as one_step.cpp builds it
 // (build_at_problem with the start as nominal mount, the mount, one navigation observation per
@@ -222,16 +224,24 @@ gb::Pose load_pose(const double* in) {
 // ---------------------------------------------------------------------------------------------
 // georef
 
-hc::OneStepOptions one_step_options(double correlation_time_s, bool covariance) {
+// What georef computes besides the estimate.
+enum class Covariance {
+  none,         // the adjustment only: the same work as Ceres
+  calibration,  // the mount's covariance by solves (georef calibrate --no-eo-sigmas)
+  all,          // and every EO's 6x6 by selected inversion (eo.csv's sigmas)
+};
+
+hc::OneStepOptions one_step_options(double correlation_time_s, Covariance covariance) {
   hc::OneStepOptions o;
   o.navigation.correlation_time_s = correlation_time_s;
-  o.solver.compute_covariance = covariance;
+  o.solver.compute_covariance = covariance != Covariance::none;
+  o.solver.compute_pose_covariance = covariance == Covariance::all;
   o.solver.compute_point_covariance = false;
   return o;
 }
 
 Result solve_georef(const hp::Project& project, const core::CameraMount& start,
-                    double correlation_time_s, bool covariance, bool print) {
+                    double correlation_time_s, Covariance covariance, bool print) {
   hc::OneStepOptions o = one_step_options(correlation_time_s, covariance);
   double seconds_iterations = 0.0, initial_cost = -1.0;
   o.solver.on_iteration = [&](const gb::IterationInfo& it) {
@@ -261,7 +271,7 @@ Result solve_georef(const hp::Project& project, const core::CameraMount& start,
   out.converged = s.termination == gb::Termination::kConverged ? 1 : 0;
   if (print) {
     std::printf("    %s, redundancy %ld\n", s.message.c_str(), s.redundancy);
-    if (covariance) {
+    if (covariance != Covariance::none) {
       std::printf("    mount sigmas: boresight %.3f %.3f %.3f mgon, lever %.2f %.2f %.2f cm\n",
                   core::rad_to_mgon(r.estimate.sigma[0]), core::rad_to_mgon(r.estimate.sigma[1]),
                   core::rad_to_mgon(r.estimate.sigma[2]), 100.0 * r.estimate.sigma[3],
@@ -678,19 +688,30 @@ int main(int argc, char** argv) {
                 core::rad_to_mgon(dphi.y()), core::rad_to_mgon(dphi.z()));
   }
 
-  Result g, gn, gc, cr;
-  std::printf("georef one-step (mount covariance, no point covariances), best of %d:\n", repeat);
-  if (!run_in_child([&](int k) { return solve_georef(project, start, 0.0, true, k == 0); }, repeat,
-                    &g)) {
+  Result g, ga, gn, gc, cr;
+  std::printf("georef one-step (the mount's covariance, by solves), best of %d:\n", repeat);
+  if (!run_in_child(
+          [&](int k) { return solve_georef(project, start, 0.0, Covariance::calibration, k == 0); },
+          repeat, &g)) {
     std::printf("georef child failed\n");
     return 1;
   }
   print_result("georef one-step", g);
   print_vs_truth(g, truth);
   if (!smoke) {
+    std::printf("georef one-step with every EO covariance (selected inversion), best of %d:\n",
+                repeat);
+    if (!run_in_child(
+            [&](int) { return solve_georef(project, start, 0.0, Covariance::all, false); }, repeat,
+            &ga)) {
+      std::printf("georef child failed\n");
+      return 1;
+    }
+    print_result("georef one-step, all EO covariances", ga);
     std::printf("georef one-step, adjustment only (no covariances), best of %d:\n", repeat);
-    if (!run_in_child([&](int) { return solve_georef(project, start, 0.0, false, false); }, repeat,
-                      &gn)) {
+    if (!run_in_child(
+            [&](int) { return solve_georef(project, start, 0.0, Covariance::none, false); }, repeat,
+            &gn)) {
       std::printf("georef child failed\n");
       return 1;
     }
@@ -698,9 +719,11 @@ int main(int argc, char** argv) {
   }
   if (corr) {
     const double T = correlation_s > 0.0 ? correlation_s : 600.0;
-    std::printf("georef one-step-corr (T = %.0f s, mount covariance), best of %d:\n", T, repeat);
-    if (!run_in_child([&](int k) { return solve_georef(project, start, T, true, k == 0); }, repeat,
-                      &gc)) {
+    std::printf("georef one-step-corr (T = %.0f s, the mount's covariance), best of %d:\n", T,
+                repeat);
+    if (!run_in_child(
+            [&](int k) { return solve_georef(project, start, T, Covariance::calibration, k == 0); },
+            repeat, &gc)) {
       std::printf("georef child failed\n");
       return 1;
     }
@@ -745,10 +768,12 @@ int main(int argc, char** argv) {
         "attitudes %.2e rad, points %.2e m\n",
         dlever, dbore, dpos, dang, dpt);
     std::printf(
-        "speed-up (Project -> estimate, georef with the mount covariance): %.2fx wall, "
+        "speed-up (Project -> estimate, georef with the mount's covariance): %.2fx wall, "
         "%.2fx cpu\n",
         cr.seconds / g.seconds, cr.cpu / g.cpu);
     if (!smoke) {
+      std::printf("speed-up (georef with every EO covariance): %.2fx wall, %.2fx cpu\n",
+                  cr.seconds / ga.seconds, cr.cpu / ga.cpu);
       std::printf("speed-up (georef without covariances): %.2fx wall, %.2fx cpu\n",
                   cr.seconds / gn.seconds, cr.cpu / gn.cpu);
     }
