@@ -421,6 +421,15 @@ TEST(OneStep, CalibrationCovarianceWithoutEoCovariances) {
   o.solver.compute_pose_covariance = false;
   const hc::OneStepResult light = hc::one_step(p, sim.config.mount, o);
   ASSERT_TRUE(full.estimate.converged) << full.estimate.message;
+  // The interior parameters not chosen stay camera.json's exactly (noisy image points would move
+  // them if they were free).
+  ASSERT_TRUE(full.at.solution.interior.has_value());
+  const georef::host::Distortion& dist = full.at.solution.interior->distortion;
+  EXPECT_EQ(dist.k2, p.camera.io.distortion.k2);
+  EXPECT_EQ(dist.k3, p.camera.io.distortion.k3);
+  EXPECT_EQ(dist.p1, p.camera.io.distortion.p1);
+  EXPECT_EQ(dist.p2, p.camera.io.distortion.p2);
+  EXPECT_NE(dist.k1, p.camera.io.distortion.k1);  // chosen: estimated from the noisy points
   EXPECT_FALSE(full.at.solution.cov_pose.empty());
   EXPECT_TRUE(light.at.solution.cov_pose.empty());
   EXPECT_LT((light.estimate.cov - full.estimate.cov).norm(), 1e-8 * full.estimate.cov.norm());

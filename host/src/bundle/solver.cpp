@@ -161,12 +161,23 @@ class Engine {
     }
   }
 
-  // The interior-orientation Jacobian of an image residual split into the two IO blocks.
-  static void split_io(const detail::ImageObservationResidual& r, Eigen::Matrix<double, 2, 6>* Ja,
-                       Eigen::Matrix<double, 2, 6>* Jb) {
+  // The interior-orientation Jacobian of an image residual split into the two IO blocks, the
+  // columns of the parameters that stay fixed zeroed: held by their unit diagonal alone (with
+  // their columns, a "fixed" k1 with a whitened derivative ~1e8 would be as free as the others).
+  void split_io(const detail::ImageObservationResidual& r, Eigen::Matrix<double, 2, 6>* Ja,
+                Eigen::Matrix<double, 2, 6>* Jb) const {
     *Ja = r.J_io.leftCols<6>();
     Jb->setZero();
     Jb->leftCols<2>() = r.J_io.rightCols<2>();
+    const auto& estimated = pb_.interior_unknowns();
+    for (int k = 0; k < 8; ++k) {
+      if (estimated[static_cast<std::size_t>(k)]) continue;
+      if (k < 6) {
+        Ja->col(k).setZero();
+      } else {
+        Jb->col(k - 6).setZero();
+      }
+    }
   }
 
   // The blocks navigation observation k touches (as in NavigationResidual), into b; their count.
