@@ -29,7 +29,9 @@ struct Prior {
 
 Eigen::VectorXd residuals(const gt::Block& b, const std::vector<Prior>& priors,
                           const std::vector<gb::Pose>& poses,
-                          const std::vector<Eigen::Vector3d>& points, const Eigen::VectorXd& x) {
+                          const std::vector<Eigen::Vector3d>& points, const Eigen::VectorXd& x,
+                          const georef::host::InteriorOrientation* interior = nullptr) {
+  const georef::host::InteriorOrientation& io = interior != nullptr ? *interior : b.io;
   const std::size_t n = poses.size();
   Eigen::VectorXd r(static_cast<Eigen::Index>(2 * b.observations.size() + 3 * b.control.size() +
                                               6 * priors.size()));
@@ -38,7 +40,7 @@ Eigen::VectorXd residuals(const gt::Block& b, const std::vector<Prior>& priors,
   for (const gt::SimObservation& o : b.observations) {
     const gb::Pose p = gb::apply_increment(poses[o.image], x.segment<6>(6 * o.image));
     const Eigen::Vector3d q = points[o.point] + x.segment<3>(6 * n + 3 * o.point);
-    const Eigen::Vector2d xy = georef::host::project_mm(b.io, p.R_L_c, p.p_c_L, q);
+    const Eigen::Vector2d xy = georef::host::project_mm(io, p.R_L_c, p.p_c_L, q);
     r.segment<2>(k) = (xy - Eigen::Vector2d(o.x_mm, o.y_mm)) * inv_sigma;
     k += 2;
   }
@@ -168,6 +170,86 @@ TEST(BundleCovariance, MatchesDenseInverseOfFullNormalMatrix) {
     row += 6;
   }
   EXPECT_NEAR(total, static_cast<double>(s.redundancy), 1e-6 * static_cast<double>(s.redundancy));
+}
+
+// Self-calibration (focal, x0, y0, k1 unknown; the rest held): the point covariances, the EO
+// covariances, the interior's covariance and the 2x2 redundancy blocks against the dense inverse of
+// the full normal matrix with the four interior unknowns appended (central differences as above;
+// steps 1e-4 mm for focal and principal point, 1e-11 mm^-2 for k1, whose image displacement at
+// the format's corner is ~1e-7 mm). The terrain's relief and two pose priors separate the focal
+// length from the flying height. Agreement to 1e-4 relative (the focal / height correlation
+// raises the condition number).
+TEST(BundleCovariance, SelfCalibrationMatchesDenseInverse) {
+  gt::BlockSpec spec;
+  spec.strips = 2;
+  spec.images_per_strip = 4;
+  spec.point_spacing_m = 450.0;
+  spec.image_noise = true;
+  spec.seed = 5;
+  const gt::Block b = gt::make_block(spec);
+  gb::Problem problem = gt::to_problem(b, b.truth_poses);
+  problem.add_interior_unknowns({true, true, true, true, false, false, false, false});
+  std::vector<Prior> priors;
+  for (int i : {0, 6}) {
+    gb::Vector6d sigma;
+    sigma << 0.05, 0.05, 0.05, mgon_to_rad(5.0), mgon_to_rad(5.0), mgon_to_rad(5.0);
+    priors.push_back({i, b.truth_poses[i], sigma});
+    problem.add_pose_prior(b.image_names[i], b.truth_poses[i],
+                           sigma.cwiseAbs2().asDiagonal().toDenseMatrix());
+  }
+  const gb::Solution s = gb::solve(problem);
+  ASSERT_EQ(s.termination, gb::Termination::kConverged) << s.message;
+  ASSERT_TRUE(s.interior.has_value());
+  const std::size_t n = b.truth_poses.size(), m = b.truth_points.size();
+  const auto u0 = static_cast<Eigen::Index>(6 * n + 3 * m);
+  const Eigen::Index u = u0 + 4;
+  const auto at = [&](const Eigen::VectorXd& x) {
+    georef::host::InteriorOrientation io = *s.interior;
+    io.focal_mm += x[u0];
+    io.x0_mm += x[u0 + 1];
+    io.y0_mm += x[u0 + 2];
+    io.distortion.k1 += x[u0 + 3];
+    return residuals(b, priors, s.poses, s.points_L, x.head(u0), &io);
+  };
+  const Eigen::VectorXd r0 = at(Eigen::VectorXd::Zero(u));
+  EXPECT_NEAR(r0.squaredNorm(), s.cost, 1e-9 * s.cost);
+  Eigen::MatrixXd J(r0.size(), u);
+  for (Eigen::Index c = 0; c < u; ++c) {
+    double h = 1e-4;
+    if (c < static_cast<Eigen::Index>(6 * n) && c % 6 >= 3) h = 1e-7;
+    if (c == u0 + 3) h = 1e-11;
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(u);
+    x[c] = h;
+    const Eigen::VectorXd plus = at(x);
+    x[c] = -h;
+    J.col(c) = (plus - at(x)) / (2.0 * h);
+  }
+  const Eigen::MatrixXd Q = (J.transpose() * J).ldlt().solve(Eigen::MatrixXd::Identity(u, u));
+  const double s2 = s.sigma0 * s.sigma0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::MatrixXd expected = s2 * Q.block<6, 6>(6 * i, 6 * i);
+    EXPECT_LT((s.cov_pose[i] - expected).norm(), 1e-4 * expected.norm()) << "image " << i;
+  }
+  ASSERT_EQ(s.cov_point_L_m2.size(), m);
+  for (std::size_t j = 0; j < m; ++j) {
+    const Eigen::MatrixXd expected = s2 * Q.block<3, 3>(6 * n + 3 * j, 6 * n + 3 * j);
+    EXPECT_LT((s.cov_point_L_m2[j] - expected).norm(), 1e-4 * expected.norm()) << "point " << j;
+  }
+  const Eigen::MatrixXd expected_io = s2 * Q.bottomRightCorner<4, 4>();
+  EXPECT_LT((s.cov_interior.topLeftCorner<4, 4>() - expected_io).norm(), 1e-4 * expected_io.norm());
+  const Eigen::MatrixXd redundancy_matrix =
+      Eigen::MatrixXd::Identity(J.rows(), J.rows()) - J * Q * J.transpose();
+  ASSERT_EQ(s.image_redundancy_matrix.size(), b.observations.size());
+  double total = 0.0;
+  for (std::size_t a = 0; a < s.image_redundancy_matrix.size(); ++a) {
+    const auto r2 = static_cast<Eigen::Index>(2 * a);
+    EXPECT_LT((s.image_redundancy_matrix[a] - redundancy_matrix.block<2, 2>(r2, r2)).norm(), 1e-5)
+        << "image observation " << a;
+    total += s.image_redundancy[a].sum();
+  }
+  for (const Eigen::Vector3d& r : s.control_redundancy) total += r.sum();
+  for (const gb::Vector6d& r : s.pose_prior_redundancy) total += r.sum();
+  EXPECT_NEAR(total, static_cast<double>(s.redundancy), 1e-5 * static_cast<double>(s.redundancy));
 }
 
 // The reported EO sigmas against the spread of 20 adjustments of the same block with fresh image

@@ -1,15 +1,21 @@
 // Data snooping on simulated pavia blocks, scored against the simulator's own list of blunders
 // (SimObservation::blunder, SimBlunder's dx/dy), which the snooping never sees.
 //
-// The expectations are those of the w-test's own statistics (docs/data-snooping.md): under H0 a
-// tested component exceeds the critical value 3.29 with alpha = 2 (1 - Phi(3.29)) = 0.001, so an
-// image point (two components) is falsely rejected with ~2 alpha; a blunder b (um) in a component
-// of redundancy r shifts its w by sqrt(r) b / sigma, which gives each simulated blunder a
-// detection probability (its power). Sums of these give the expected counts; the bounds are
-// those plus 3 standard deviations (binomial / Poisson).
+// The expectations are those of the tests' own statistics (docs/data-snooping.md). Joint test
+// (the default): under H0 an observation's T = v_w^T R^+ v_w exceeds the chi2(dof) critical value
+// of alpha = erfc(3.29 / sqrt 2) = 0.001 with probability alpha, whatever its dof; a blunder b
+// (whitened b_w = b / sigma) makes T noncentral with lambda = b_w^T R b_w (over the tested
+// eigen-directions of the redundancy block R), which gives each simulated blunder a detection
+// probability (its power). Per-component w-test: each tested coordinate exceeds 3.29 with alpha,
+// so an image point is falsely rejected with ~2 alpha; a blunder shifts w by sqrt(r) b / sigma.
+// Sums of these give the expected counts; the bounds are those plus 3 standard deviations
+// (binomial / Poisson).
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +23,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <numbers>
 #include <set>
 #include <string>
 #include <utility>
@@ -79,17 +86,25 @@ Score score(const hp::Simulation& sim, const hc::AtResult& first, const hc::Snoo
   }
   Score s;
   s.blunders = blunders.size();
-  const double alpha = 2.0 * (1.0 - normal_cdf(o.critical_w));
+  const double alpha = 2.0 * (1.0 - normal_cdf(o.critical_w));  // per test
   const gb::Problem& pr = first.at.problem;
   const auto& obs = pr.image_observations();
   const bool verbose = std::getenv("GEOREF_SNOOP_VERBOSE") != nullptr;
   for (std::size_t k = 0; k < obs.size(); ++k) {
     const Key key{pr.image_name(obs[k].image), pr.point_name(obs[k].point)};
     const Eigen::Vector2d& red = first.solution.image_redundancy[k];
+    const Eigen::Matrix2d& R = first.solution.image_redundancy_matrix[k];
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(R);
+    int dof = 0;
+    for (int c = 0; c < 2; ++c) dof += eig.eigenvalues()[c] >= o.min_redundancy ? 1 : 0;
     const double sigma_um = obs[k].sigma_mm * 1000.0;
     const auto b = blunders.find(key);
     if (b == blunders.end()) {
       ++s.good;
+      if (o.joint) {
+        s.expected_false += dof > 0 ? alpha : 0.0;
+        continue;
+      }
       int testable = 0;
       for (int c = 0; c < 2; ++c) testable += red[c] >= o.min_redundancy ? 1 : 0;
       s.expected_false += 1.0 - std::pow(1.0 - alpha, testable);
@@ -97,10 +112,23 @@ Score score(const hp::Simulation& sim, const hc::AtResult& first, const hc::Snoo
     }
     ++s.blunders_in_at;
     double p_miss = 1.0;
-    for (int c = 0; c < 2; ++c) {
-      if (red[c] < o.min_redundancy) continue;
-      const double mu = std::sqrt(red[c]) * std::abs(b->second[c]) / sigma_um;
-      p_miss *= normal_cdf(o.critical_w - mu) - normal_cdf(-o.critical_w - mu);
+    if (o.joint) {
+      // T's noncentrality over the tested eigen-directions: sum lambda_i (u_i^T b_w)^2.
+      const Eigen::Vector2d bw = b->second / sigma_um;
+      double lambda = 0.0;
+      for (int c = 0; c < 2; ++c) {
+        const double l = eig.eigenvalues()[c];
+        if (l >= o.min_redundancy) lambda += l * std::pow(eig.eigenvectors().col(c).dot(bw), 2);
+      }
+      if (dof > 0) {
+        p_miss = 1.0 - hc::noncentral_chi2_survival(hc::chi2_critical(alpha, dof), dof, lambda);
+      }
+    } else {
+      for (int c = 0; c < 2; ++c) {
+        if (red[c] < o.min_redundancy) continue;
+        const double mu = std::sqrt(red[c]) * std::abs(b->second[c]) / sigma_um;
+        p_miss *= normal_cdf(o.critical_w - mu) - normal_cdf(-o.critical_w - mu);
+      }
     }
     s.expected_found += 1.0 - p_miss;
     s.var_found += p_miss * (1.0 - p_miss);
@@ -109,9 +137,9 @@ Score score(const hp::Simulation& sim, const hc::AtResult& first, const hc::Snoo
     } else if (final_obs.count(key) == 0) {
       ++s.eliminated;
     } else if (verbose) {
-      std::printf("  missed %s/%s: blunder (%.1f, %.1f) um, r (%.3f, %.3f), power %.2f\n",
+      std::printf("  missed %s/%s: blunder (%.1f, %.1f) um, r (%.3f, %.3f, %.3f), power %.2f\n",
                   key.first.c_str(), key.second.c_str(), b->second.x(), b->second.y(), red.x(),
-                  red.y(), 1.0 - p_miss);
+                  red.y(), R(0, 1), 1.0 - p_miss);
     }
   }
   for (const Key& k : rejected) {
@@ -124,6 +152,7 @@ Score score(const hp::Simulation& sim, const hc::AtResult& first, const hc::Snoo
     for (int c = 0; c < 3; ++c) {
       testable += first.solution.control_redundancy[k][c] >= o.min_redundancy ? 1 : 0;
     }
+    if (o.joint) testable = std::min(testable, 1);  // one test of probability alpha per point
     s.expected_false += 1.0 - std::pow(1.0 - alpha, testable);
   }
   for (const hc::Rejection& x : r.rejections) {
@@ -153,23 +182,138 @@ Snooped snoop_and_score(const hp::Simulation& sim, const hc::SnoopingOptions& o)
   Score s = score(sim, first, r, o);
   s.seconds = seconds;
   std::printf(
-      "seed %llu, critical %.2f: %zu blunders (%zu in the AT), found %zu = %.1f %% (expected "
+      "seed %llu, %s, critical %.2f: %zu blunders (%zu in the AT), found %zu = %.1f %% (expected "
       "%.1f), eliminated %zu; %zu of %zu good rejected = %.3f %% (expected %.1f); %d "
-      "iterations, %zu untestable, final max |w| %.2f, sigma0 %.3f um, %.2f s\n",
-      static_cast<unsigned long long>(sim.config.seed), o.critical_w, s.blunders, s.blunders_in_at,
-      s.found, percent(s.found, s.blunders_in_at), s.expected_found, s.eliminated,
-      s.false_rejections, s.good, percent(s.false_rejections, s.good), s.expected_false,
-      r.iterations, r.untestable.size(), r.max_abs_w, r.at.solution.sigma0_um, seconds);
+      "iterations, %zu untestable, final max w %.2f, sigma0 %.3f um, %.2f s\n",
+      static_cast<unsigned long long>(sim.config.seed), o.joint ? "joint" : "per component",
+      o.critical_w, s.blunders, s.blunders_in_at, s.found, percent(s.found, s.blunders_in_at),
+      s.expected_found, s.eliminated, s.false_rejections, s.good,
+      percent(s.false_rejections, s.good), s.expected_false, r.iterations, r.untestable.size(),
+      r.max_abs_w, r.at.solution.sigma0_um, seconds);
   return {s, std::move(r)};
 }
 
 }  // namespace
 
-// 1 % blunders of 20..100 um (the simulator's default range) in random directions. Measured
-// (seed 1): 45 of 47 found (95.7 %), 9 of 4567 good image points rejected (0.197 %), 25
-// iterations. The found count is held to the single-blunder theory's expectation (minus 3 sd),
-// the false rejections to alpha's (plus 3 sd of a Poisson count): see docs/data-snooping.md for
-// why ">= 95 % found and <= 0.1 % false" at once is beyond the w-test on this block.
+// The distributions behind the tests against closed forms and table values.
+TEST(DataSnooping, ChiSquareStatistics) {
+  // alpha <-> critical w: erfc(3.29 / sqrt 2) = 0.0010019; the 0.001 quantile 3.290527.
+  EXPECT_NEAR(hc::alpha_of_critical_w(3.29), 1.0018738e-3, 1e-9);
+  EXPECT_NEAR(hc::critical_w_of_alpha(0.001), 3.290527, 1e-6);
+  EXPECT_NEAR(hc::critical_w_of_alpha(0.05), 1.959964, 1e-6);
+  // chi2(2) critical value: -2 ln alpha (closed form), 13.8155 at 0.001.
+  for (const double alpha : {0.05, 0.01, 0.001, 1e-4, 1e-10}) {
+    EXPECT_NEAR(hc::chi2_critical(alpha, 2), -2.0 * std::log(alpha), 1e-12) << alpha;
+    EXPECT_NEAR(hc::chi2_log_survival(hc::chi2_critical(alpha, 2), 2), std::log(alpha), 1e-12);
+  }
+  EXPECT_NEAR(hc::chi2_critical(0.001, 2), 13.8155, 1e-4);
+  // Table values: chi2(1) 10.828, chi2(3) 16.266 at 0.001; chi2(3) 7.815 at 0.05.
+  EXPECT_NEAR(hc::chi2_critical(0.001, 1), 10.828, 1e-3);
+  EXPECT_NEAR(hc::chi2_critical(0.001, 3), 16.266, 1e-3);
+  EXPECT_NEAR(hc::chi2_critical(0.05, 3), 7.815, 1e-3);
+  // chi2(1) = z^2: P = erfc(sqrt(t / 2)); chi2(3) closed form; far tails without underflow.
+  EXPECT_NEAR(hc::chi2_log_survival(4.0, 1), std::log(std::erfc(std::sqrt(2.0))), 1e-12);
+  EXPECT_NEAR(std::exp(hc::chi2_log_survival(5.0, 3)),
+              std::erfc(std::sqrt(2.5)) + std::sqrt(10.0 / std::numbers::pi) * std::exp(-2.5),
+              1e-12);
+  EXPECT_NEAR(hc::chi2_log_survival(5000.0, 2), -2500.0, 1e-9);
+  EXPECT_TRUE(std::isfinite(hc::chi2_log_survival(5000.0, 1)));
+  EXPECT_TRUE(std::isfinite(hc::chi2_log_survival(5000.0, 3)));
+  // The equivalent w of a 1-D test is |w| itself, also far in the tail (asymptotic erfc).
+  for (const double w : {0.0, 0.3, 1.0, 3.29, 8.0, 30.0, 60.0}) {
+    EXPECT_NEAR(hc::equivalent_w(hc::chi2_log_survival(w * w, 1)), w, 1e-9 * std::max(1.0, w));
+  }
+  // ... and monotone across dof: T = 13.8155 (2 dof) is p = 0.001, w 3.2905.
+  EXPECT_NEAR(hc::equivalent_w(hc::chi2_log_survival(13.8155, 2)), 3.2905, 1e-3);
+  // Noncentral chi2: lambda 0 is the central one; 1 dof is the two-sided normal power.
+  EXPECT_NEAR(hc::noncentral_chi2_survival(13.8155, 2, 0.0), 0.001, 1e-7);
+  for (const double mu : {0.5, 2.0, 4.13, 7.0}) {
+    const double c = 3.29;
+    const double power = normal_cdf(mu - c) + normal_cdf(-mu - c);
+    EXPECT_NEAR(hc::noncentral_chi2_survival(c * c, 1, mu * mu), power, 1e-9) << mu;
+  }
+  // 2 dof: Marcum's Q_1(sqrt lambda, sqrt t) by quadrature of the Rice density.
+  for (const double lambda : {1.0, 10.0, 17.07, 40.0, 150.0}) {
+    const double a = std::sqrt(lambda), lo = std::sqrt(13.8155), hi = a + lo + 20.0;
+    const int n = 20000;
+    const auto f = [&](double x) {
+      // x exp(-(x^2 + a^2) / 2) I0(a x), with I0 scaled against overflow.
+      return x * std::exp(-0.5 * (x - a) * (x - a)) * std::exp(-a * x) *
+             std::cyl_bessel_i(0.0, a * x);
+    };
+    double sum = f(lo) + f(hi);
+    const double h = (hi - lo) / n;
+    for (int i = 1; i < n; ++i) sum += (i % 2 == 1 ? 4.0 : 2.0) * f(lo + i * h);
+    EXPECT_NEAR(hc::noncentral_chi2_survival(13.8155, 2, lambda), sum * h / 3.0, 1e-7) << lambda;
+  }
+}
+
+// The joint test of one observation on hand-made redundancy blocks.
+TEST(DataSnooping, JointTestOnHandMadeBlocks) {
+  // Full rank: T = v^T R^-1 v. R = [0.6 0.2; 0.2 0.5], det 0.26, v = (1.5, -2):
+  // v^T adj(R) v = 0.5 * 2.25 + 2 * 0.2 * 3 + 0.6 * 4 = 4.725, T = 4.725 / 0.26.
+  Eigen::MatrixXd R(2, 2);
+  R << 0.6, 0.2, 0.2, 0.5;
+  Eigen::VectorXd v(2);
+  v << 1.5, -2.0;
+  hc::JointTest t = hc::joint_test(v, R, 0.05);
+  EXPECT_EQ(t.dof, 2);
+  EXPECT_NEAR(t.statistic, 4.725 / 0.26, 1e-12);
+  EXPECT_NEAR(t.log_p, -0.5 * 4.725 / 0.26, 1e-12);
+  EXPECT_TRUE(t.untestable.empty());
+  // The joint statistic is not the sum of the squared per-coordinate w: the correlation counts
+  // (w_x^2 + w_y^2 = 2.25 / 0.6 + 4 / 0.5 = 11.75, below the critical 13.82; T = 18.17 above).
+  EXPECT_GT(t.statistic, hc::chi2_critical(0.001, 2));
+  EXPECT_LT(2.25 / 0.6 + 4.0 / 0.5, hc::chi2_critical(0.001, 2));
+  // Rank 1 (a 2-ray point's along-base direction): eigenvalues 0.7 along u = (0.6, 0.8) and
+  // 0.01 along (-0.8, 0.6), which is untestable (named x, its larger component): 1 dof on u.
+  const Eigen::Vector2d u(0.6, 0.8), n(-0.8, 0.6);
+  R = 0.7 * u * u.transpose() + 0.01 * n * n.transpose();
+  v << 2.0, 1.0;
+  t = hc::joint_test(v, R, 0.05);
+  EXPECT_EQ(t.dof, 1);
+  EXPECT_NEAR(t.statistic, std::pow(u.dot(Eigen::Vector2d(v)), 2) / 0.7, 1e-12);
+  EXPECT_NEAR(t.log_p, hc::chi2_log_survival(t.statistic, 1), 1e-15);
+  ASSERT_EQ(t.untestable.size(), 1u);
+  EXPECT_NEAR(t.untestable[0].first, 0.01, 1e-12);
+  EXPECT_EQ(t.untestable[0].second, 0);
+  // A zero block: nothing testable.
+  t = hc::joint_test(v, Eigen::MatrixXd::Zero(2, 2), 0.05);
+  EXPECT_EQ(t.dof, 0);
+  EXPECT_EQ(t.untestable.size(), 2u);
+  EXPECT_EQ(t.log_p, 0.0);
+  // A diagonal 3x3 (a control point): the sum of the squared w, chi2(3).
+  Eigen::MatrixXd R3 = Eigen::Vector3d(0.5, 0.8, 0.2).asDiagonal();
+  Eigen::VectorXd v3(3);
+  v3 << 1.0, -2.0, 0.5;
+  t = hc::joint_test(v3, R3, 0.05);
+  EXPECT_EQ(t.dof, 3);
+  EXPECT_NEAR(t.statistic, 1.0 / 0.5 + 4.0 / 0.8 + 0.25 / 0.2, 1e-12);
+  // Under H0 with v ~ N(0, R) the statistic is chi2(2): the false-alarm rate of 0.001 on
+  // 200,000 draws of the full-rank block above (expected 200, sd 14).
+  R << 0.6, 0.2, 0.2, 0.5;
+  const Eigen::Matrix2d R2 = R;
+  const Eigen::LLT<Eigen::Matrix2d> llt(R2);
+  const Eigen::Matrix2d L = llt.matrixL();
+  std::uint64_t state = 12345;
+  const auto uniform = [&]() {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return (static_cast<double>(state >> 11) + 0.5) / 9007199254740992.0;
+  };
+  const double critical = hc::chi2_critical(0.001, 2);
+  int above = 0;
+  for (int k = 0; k < 200000; ++k) {
+    const double r = std::sqrt(-2.0 * std::log(uniform())), a = 2.0 * std::numbers::pi * uniform();
+    const Eigen::Vector2d z(r * std::cos(a), r * std::sin(a));
+    const Eigen::VectorXd vw = L * z;
+    above += hc::joint_test(vw, R, 0.05).statistic > critical ? 1 : 0;
+  }
+  EXPECT_NEAR(above, 200, 45);
+}
+
+// 1 % blunders of 20..100 um (the simulator's default range) in random directions, joint test.
+// The found count is held to the single-blunder theory's expectation (minus 3 sd), the false
+// rejections to alpha's (plus 3 sd of a Poisson count); docs/data-snooping.md has the figures.
 TEST(DataSnooping, FindsImageBlunders) {
   const hp::Simulation sim = pavia(1, 0.01);
   const hc::SnoopingOptions o;
@@ -192,10 +336,18 @@ TEST(DataSnooping, FindsImageBlunders) {
   const hp::Project p = project_from_simulation(sim);
   EXPECT_EQ(run.result.project.image_points.size(),
             p.image_points.size() - run.result.rejected_image_points);
-  // Every rejection was above the critical value when it was made, and tested (r >= 0.05).
+  // Every rejection was above the critical value when it was made (its chi2 p-value below
+  // alpha, its equivalent w above 3.29), and tested (r >= 0.05).
   int last_iteration = 0;
+  const double alpha = hc::alpha_of_critical_w(o.critical_w);
   for (const hc::Rejection& x : run.result.rejections) {
-    EXPECT_GT(std::abs(x.w), o.critical_w) << x.image << "/" << x.point;
+    EXPECT_EQ(x.test, "joint");
+    EXPECT_GT(x.w_equivalent, o.critical_w) << x.image << "/" << x.point;
+    EXPECT_LT(x.p_value, alpha) << x.image << "/" << x.point;
+    EXPECT_GT(x.statistic, hc::chi2_critical(alpha, x.dof)) << x.image << "/" << x.point;
+    EXPECT_NEAR(std::log(x.p_value), hc::chi2_log_survival(x.statistic, x.dof), 1e-9);
+    EXPECT_TRUE(x.kind == hc::SnoopedKind::image_point ? x.dof >= 1 && x.dof <= 2
+                                                       : x.dof >= 1 && x.dof <= 3);
     EXPECT_GE(x.redundancy, o.min_redundancy);
     EXPECT_NEAR(x.w, x.residual / (x.sigma * std::sqrt(x.redundancy)), 1e-9);
     EXPECT_GE(x.iteration, last_iteration);
@@ -275,6 +427,10 @@ TEST(DataSnooping, BlunderedControlPointBecomesCheckPoint) {
   EXPECT_EQ(first.point, id);
   EXPECT_TRUE(first.component == 'n' || first.component == 'e') << first.component;
   EXPECT_GT(std::abs(first.w), 10.0);
+  // The joint test of its three axes: T = v_w^T R^-1 v_w is at least any one axis's w^2.
+  EXPECT_EQ(first.test, "joint");
+  EXPECT_EQ(first.dof, 3);
+  EXPECT_GE(first.statistic, first.w * first.w * (1.0 - 1e-9));
   std::printf("control %s: w %.1f (%c), r %.3f, v %.3f m; %zu rejections in all\n", id.c_str(),
               first.w, first.component, first.redundancy, first.residual, r.rejections.size());
   EXPECT_EQ(r.rejected_control_points, 1u);
@@ -346,6 +502,15 @@ TEST(DataSnooping, InvalidOptionsAndFiles) {
   b.redundancy = 0.5;
   b.residual = 0.1768;
   b.sigma = 0.02;
+  b.test = "w";
+  b.dof = 1;
+  b.statistic = 156.25;
+  b.p_value = 1.2e-35;
+  b.w_equivalent = 12.5;
+  a.dof = 2;
+  a.statistic = 31.5;
+  a.p_value = std::exp(-31.5 / 2);
+  a.w_equivalent = 5.03;
   hc::write_rejected_csv(dir / "rejected.csv", {a, b});
   const hp::CsvTable t = hp::CsvTable::read((dir / "rejected.csv").string());
   ASSERT_EQ(t.rows(), 2u);
@@ -358,6 +523,15 @@ TEST(DataSnooping, InvalidOptionsAndFiles) {
   EXPECT_EQ(t.text(1, t.column("image")), "");
   EXPECT_EQ(t.text(1, t.column("component")), "u");
   EXPECT_DOUBLE_EQ(t.number(1, t.column("residual_m")), 0.1768);
+  // The test columns, at the end.
+  EXPECT_EQ(t.column("test"), 11u);
+  EXPECT_EQ(t.text(0, t.column("test")), "joint");
+  EXPECT_EQ(t.text(1, t.column("test")), "w");
+  EXPECT_DOUBLE_EQ(t.number(0, t.column("dof")), 2.0);
+  EXPECT_DOUBLE_EQ(t.number(0, t.column("statistic")), 31.5);
+  EXPECT_NEAR(t.number(0, t.column("p_value")), std::exp(-31.5 / 2), 1e-9);
+  EXPECT_DOUBLE_EQ(t.number(1, t.column("p_value")), 1.2e-35);
+  EXPECT_DOUBLE_EQ(t.number(1, t.column("w_equivalent")), 12.5);
   hc::write_untestable_csv(dir / "untestable.csv",
                            {{hc::SnoopedKind::image_point, "12", "T0002", 'x', 0.001}});
   const hp::CsvTable u = hp::CsvTable::read((dir / "untestable.csv").string());
@@ -367,7 +541,8 @@ TEST(DataSnooping, InvalidOptionsAndFiles) {
 }
 
 // Measurement over many seeds (docs/data-snooping.md), not run by default:
-//   GEOREF_SNOOP_SEEDS=N (default 10) GEOREF_SNOOP_CRITICAL=W GEOREF_SNOOP_BATCH=F
+//   GEOREF_SNOOP_SEEDS=N (default 10) GEOREF_SNOOP_CRITICAL=W (or GEOREF_SNOOP_ALPHA=A)
+//   GEOREF_SNOOP_BATCH=F GEOREF_SNOOP_JOINT=0|1 (default 1)
 //   test_calibration_data_snooping --gtest_also_run_disabled_tests --gtest_filter=*ManySeeds
 TEST(DataSnooping, DISABLED_ManySeeds) {
   const char* env = std::getenv("GEOREF_SNOOP_SEEDS");
@@ -375,6 +550,10 @@ TEST(DataSnooping, DISABLED_ManySeeds) {
   hc::SnoopingOptions o;
   if (const char* b = std::getenv("GEOREF_SNOOP_BATCH")) o.batch_factor = std::atof(b);
   if (const char* c = std::getenv("GEOREF_SNOOP_CRITICAL")) o.critical_w = std::atof(c);
+  if (const char* a = std::getenv("GEOREF_SNOOP_ALPHA")) {
+    o.critical_w = hc::critical_w_of_alpha(std::atof(a));
+  }
+  if (const char* j = std::getenv("GEOREF_SNOOP_JOINT")) o.joint = std::atoi(j) != 0;
   Score total;
   int iterations = 0;
   for (int seed = 1; seed <= n; ++seed) {
@@ -390,9 +569,11 @@ TEST(DataSnooping, DISABLED_ManySeeds) {
     iterations += run.result.iterations;
   }
   std::printf(
-      "all %d seeds, critical %.2f, batch %g: found %.2f %% (expected %.2f %%), eliminated "
+      "all %d seeds, %s, critical %.3f (alpha %.2e), batch %g: found %.2f %% (expected %.2f %%), "
+      "eliminated "
       "%.2f %%, false %.4f %% (expected %.4f %%), %.1f iterations and %.2f s per block\n",
-      n, o.critical_w, o.batch_factor, percent(total.found, total.blunders_in_at),
+      n, o.joint ? "joint" : "per component", o.critical_w, hc::alpha_of_critical_w(o.critical_w),
+      o.batch_factor, percent(total.found, total.blunders_in_at),
       100.0 * total.expected_found / static_cast<double>(total.blunders_in_at),
       percent(total.eliminated, total.blunders_in_at), percent(total.false_rejections, total.good),
       100.0 * total.expected_false / static_cast<double>(total.good),

@@ -24,6 +24,7 @@
 namespace hc = georef::host::calibration;
 namespace hp = georef::host::project;
 namespace core = georef::core;
+namespace gb = georef::host::bundle;
 using hc::testing::project_from_simulation;
 
 namespace {
@@ -395,7 +396,9 @@ methods = ["two-step"]
   const hc::ExperimentRun& whole = r.runs[0];
   ASSERT_EQ(whole.rows.size(), 2u);
   EXPECT_EQ(whole.control.size(), sim.control_count());
-  const hc::AtResult at_full = hc::run_at(full);
+  gb::Options keep;  // as run_method: the factor kept for the two-step's propagated covariance
+  keep.keep_factor = true;
+  const hc::AtResult at_full = hc::run_at(full, {}, keep);
   const Direct d1 = direct(full, at_full, hc::TwoStepWeights::diagonal);
   expect_row(whole.rows[0], d1);
   EXPECT_EQ(whole.rows[0].method, "two-step");
@@ -421,7 +424,7 @@ methods = ["two-step"]
   const hp::Project selected = hp::select_control(strips, four);
   EXPECT_EQ(cross.selected.images.size(), strips.images.size());
   EXPECT_EQ(cross.selected.control_point_count(), 4u);
-  const hc::AtResult at_selected = hc::run_at(selected);
+  const hc::AtResult at_selected = hc::run_at(selected, {}, keep);
   expect_row(cross.rows[0], direct(selected, at_selected, hc::TwoStepWeights::full));
   EXPECT_EQ(cross.rows[0].method, "two-step-full");
   expect_row(cross.rows[1], direct(selected, at_selected, hc::TwoStepWeights::diagonal));

@@ -31,6 +31,10 @@ struct AtCommandOptions {
   bool quiet = false;
   bool snoop = false;
   double snoop_critical = hc::kDefaultCriticalW;  // given: implies snoop
+  double snoop_alpha = 0.0;  // with snoop_alpha_given: implies snoop, sets the critical value
+  bool snoop_alpha_given = false;
+  bool snoop_critical_given = false;
+  bool snoop_per_component = false;  // given: implies snoop
 };
 
 int run_at_command(const AtCommandOptions& o) {
@@ -55,6 +59,15 @@ int run_at_command(const AtCommandOptions& o) {
       std::snprintf(value, sizeof value, "%g", o.snoop_critical);
       throw hp::ProjectError(std::string("--snoop-critical: '") + value +
                              "', expected a critical |w| > 0 (e.g. 3.29)");
+    }
+    if (o.snoop_alpha_given && o.snoop_critical_given) {
+      throw hp::ProjectError("--snoop-alpha and --snoop-critical: give one of them");
+    }
+    if (o.snoop_alpha_given && !(o.snoop_alpha > 0.0 && o.snoop_alpha < 1.0)) {
+      char value[32];
+      std::snprintf(value, sizeof value, "%g", o.snoop_alpha);
+      throw hp::ProjectError(std::string("--snoop-alpha: '") + value +
+                             "', expected a probability in (0, 1) (e.g. 0.001)");
     }
   } catch (const hp::ProjectError& e) {
     std::fprintf(stderr, "%s: %s\n", me, e.what());
@@ -84,11 +97,13 @@ int run_at_command(const AtCommandOptions& o) {
       };
     }
     hc::SnoopingOptions snooping;
-    snooping.critical_w = o.snoop_critical;
+    snooping.critical_w =
+        o.snoop_alpha_given ? hc::critical_w_of_alpha(o.snoop_alpha) : o.snoop_critical;
+    snooping.joint = !o.snoop_per_component;
     const auto progress = [&](const hc::SnoopingIteration& it) {
       if (o.quiet) return;
       std::printf(
-          "  snooping %2d: sigma0 %.3f um, %zu tested, %zu untestable, %zu |w| > %.2f, max |w| "
+          "  snooping %2d: sigma0 %.3f um, %zu tested, %zu untestable, %zu w > %.2f, max w "
           "%.2f (%s), %zu rejected, %.3f s\n",
           it.iteration, it.sigma0_um, it.tested, it.untestable, it.above_critical,
           snooping.critical_w, it.max_abs_w, it.worst.c_str(), it.rejected, it.seconds);
@@ -116,7 +131,7 @@ int run_at_command(const AtCommandOptions& o) {
     if (snooped) {
       std::printf(
           "data snooping: %d rounds, rejected %zu image points and %zu control points (now check "
-          "points), %zu components untestable (r < %.2f), final max |w| %.2f%s\n",
+          "points), %zu directions untestable (r < %.2f), final max w %.2f%s\n",
           snooped->iterations, snooped->rejected_image_points, snooped->rejected_control_points,
           snooped->untestable.size(), snooping.min_redundancy, snooped->max_abs_w,
           snooped->converged ? "" : " (stopped: iteration limit)");
@@ -160,15 +175,27 @@ void add_at_command(CLI::App& app) {
                   "nominal boresight omega,phi,kappa for the initial poses (default 180,0,180)")
       ->delimiter(',');
   cmd->add_flag("--snoop", o->snoop,
-                "data snooping: reject image points and control points by Baarda's w-test, "
-                "iterated; the results are the cleaned block's");
-  CLI::Option* critical = cmd->add_option("--snoop-critical", o->snoop_critical,
-                                          "critical |w| (default 3.29: alpha 0.001 two-sided); "
-                                          "implies --snoop");
+                "data snooping: reject image points and control points by Baarda's test (joint "
+                "chi-square per point), iterated; the results are the cleaned block's");
+  CLI::Option* critical = cmd->add_option(
+      "--snoop-critical", o->snoop_critical,
+      "critical value as a 1-D |w| (default 3.29: alpha = erfc(w / sqrt 2) = 0.001 per "
+      "observation); implies --snoop");
+  CLI::Option* alpha = cmd->add_option(
+      "--snoop-alpha", o->snoop_alpha,
+      "the false-alarm probability per observation, instead of --snoop-critical (0.001 is "
+      "3.29); implies --snoop");
+  CLI::Option* per_component =
+      cmd->add_flag("--snoop-per-component", o->snoop_per_component,
+                    "the w-test on each coordinate instead of the joint test; implies --snoop");
   cmd->add_flag("--force", o->force, "replace a non-empty --out folder");
   cmd->add_flag("--quiet,-q", o->quiet, "no per-iteration progress");
-  cmd->callback([o, critical]() {
-    if (critical->count() > 0) o->snoop = true;
+  cmd->callback([o, critical, alpha, per_component]() {
+    o->snoop_critical_given = critical->count() > 0;
+    o->snoop_alpha_given = alpha->count() > 0;
+    if (o->snoop_critical_given || o->snoop_alpha_given || per_component->count() > 0) {
+      o->snoop = true;
+    }
     throw CLI::RuntimeError(run_at_command(*o));
   });
 }

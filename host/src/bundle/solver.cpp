@@ -974,64 +974,96 @@ Solution solve(const Problem& problem, const Options& options) {
                                             : Vector6d::Zero();
       }
     }
-    // The point covariances and redundancy numbers below omit the interior orientation's share.
-    return sol;
   }
   if (!options.compute_point_covariance || !options.compute_pose_covariance) return sol;
-  // With Z the cofactor blocks of the images (S^-1) and the point eliminated:
-  //   Q_pp = V^-1 + V^-1 (sum_ab W_a^T Z_ab W_b) V^-1,   Q_(c_a) p = -(sum_b Z_ab W_b) V^-1.
-  // Redundancy numbers of observation a (whitened Jacobian J_a = [J_c, J_p]):
-  //   r_a = 1 - diag(J_a Q_a J_a^T), Q_a the joint cofactor of its image and point.
+  // With Z the cofactor blocks (S^-1) of the blocks coupled with point j -- its images and, with
+  // self-calibration, the two IO blocks -- and the point eliminated:
+  //   Q_pp = V^-1 + V^-1 (sum_xy W_x^T Z_xy W_y) V^-1,   Q_(x) p = -(sum_y Z_xy W_y) V^-1.
+  // Redundancy numbers of observation a (whitened Jacobian J_a = [J_c, J_io_a, J_io_b, J_p]):
+  //   r_a = 1 - diag(J_a Q_a J_a^T), Q_a the joint cofactor of its blocks and point.
   sol.cov_point_L_m2.resize(n_points);
   sol.image_redundancy.assign(obs.size(), Eigen::Vector2d::Zero());
   sol.image_redundancy_matrix.assign(obs.size(), Eigen::Matrix2d::Zero());
   sol.control_redundancy.assign(problem.control_points().size(), Eigen::Vector3d::Zero());
+  const bool self_cal = problem.has_interior_unknowns();
   std::vector<Matrix63> W, ZW;
-  std::vector<Eigen::Matrix<double, 2, 6>> Jc;
+  std::vector<Eigen::Matrix<double, 2, 6>> Jc, Jio_a, Jio_b;
   std::vector<Eigen::Matrix<double, 2, 3>> Jp;
-  std::vector<std::uint32_t> img;
+  std::vector<std::uint32_t> blk;
   std::vector<std::size_t> index;
   std::vector<Matrix6d> Z;
+  Eigen::Matrix<double, 2, 6> Ja, Jb;
   for (std::size_t j = 0; j < n_points; ++j) {
     W.clear();
     Jc.clear();
+    Jio_a.clear();
+    Jio_b.clear();
     Jp.clear();
-    img.clear();
+    blk.clear();
     index.clear();
+    Matrix63 Wa = Matrix63::Zero(), Wb = Matrix63::Zero();
     for (std::size_t b = engine.point_obs_start_[j]; b < engine.point_obs_start_[j + 1]; ++b) {
       const std::size_t a = engine.point_obs_[b];
       r.evaluate<true>(globals.io, lin_poses[obs[a].image], lin_points[j], obs[a].xy_mm,
-                       engine.inv_sigma_[a]);
+                       engine.inv_sigma_[a], self_cal);
       W.push_back(r.J_pose.transpose() * r.J_point);
       Jc.push_back(r.J_pose);
       Jp.push_back(r.J_point);
-      img.push_back(obs[a].image);
+      if (self_cal) {
+        engine.split_io(r, &Ja, &Jb);
+        Jio_a.push_back(Ja);
+        Jio_b.push_back(Jb);
+        Wa += Ja.transpose() * r.J_point;
+        Wb += Jb.transpose() * r.J_point;
+      }
+      blk.push_back(obs[a].image);
       index.push_back(a);
     }
-    const std::size_t k = W.size();
-    Z.resize(k * k);
-    for (std::size_t a = 0; a < k; ++a) {
-      Z[a * k + a] = engine.system_->inverse_block(img[a], img[a]);
-      for (std::size_t b = a + 1; b < k; ++b) {
-        Z[a * k + b] = engine.system_->inverse_block(img[a], img[b]);
-        Z[b * k + a] = Z[a * k + b].transpose();
+    const std::size_t k = index.size();  // observations; blocks 0..k-1 are their images
+    if (self_cal) {
+      blk.push_back(engine.io_a_block_);
+      blk.push_back(engine.io_a_block_ + 1);
+      W.push_back(Wa);
+      W.push_back(Wb);
+    }
+    const std::size_t nb = blk.size();
+    Z.resize(nb * nb);
+    for (std::size_t x = 0; x < nb; ++x) {
+      Z[x * nb + x] = engine.system_->inverse_block(blk[x], blk[x]);
+      for (std::size_t y = x + 1; y < nb; ++y) {
+        Z[x * nb + y] = engine.system_->inverse_block(blk[x], blk[y]);
+        Z[y * nb + x] = Z[x * nb + y].transpose();
       }
     }
-    ZW.assign(k, Matrix63::Zero());
+    ZW.assign(nb, Matrix63::Zero());
     Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
-    for (std::size_t a = 0; a < k; ++a) {
-      for (std::size_t b = 0; b < k; ++b) ZW[a] += Z[a * k + b] * W[b];
-      M += W[a].transpose() * ZW[a];
+    for (std::size_t x = 0; x < nb; ++x) {
+      for (std::size_t y = 0; y < nb; ++y) ZW[x] += Z[x * nb + y] * W[y];
+      M += W[x].transpose() * ZW[x];
     }
     const Eigen::Matrix3d& Vinv = engine.v_inv_[j];
     Eigen::Matrix3d Qp = Vinv + Vinv * M * Vinv;
     Qp = 0.5 * (Qp + Qp.transpose());
     sol.cov_point_L_m2[j] = s2 * Qp;
     for (std::size_t a = 0; a < k; ++a) {
-      const Matrix63 Qcp = -ZW[a] * Vinv;
-      const Eigen::Matrix2d cross = Jc[a] * Qcp * Jp[a].transpose();
-      const Eigen::Matrix2d q = Jc[a] * Z[a * k + a] * Jc[a].transpose() + cross +
-                                cross.transpose() + Jp[a] * Qp * Jp[a].transpose();
+      // Observation a's blocks: its image (block a), then the IO blocks (k, k + 1).
+      std::size_t at[3] = {a, k, k + 1};
+      const Eigen::Matrix<double, 2, 6>* J[3] = {&Jc[a], nullptr, nullptr};
+      std::size_t n_at = 1;
+      if (self_cal) {
+        J[1] = &Jio_a[a];
+        J[2] = &Jio_b[a];
+        n_at = 3;
+      }
+      Eigen::Matrix2d q = Jp[a] * Qp * Jp[a].transpose();
+      for (std::size_t x = 0; x < n_at; ++x) {
+        const Eigen::Matrix2d cross = *J[x] * (-ZW[at[x]] * Vinv) * Jp[a].transpose();
+        q += cross + cross.transpose();
+        for (std::size_t y = 0; y < n_at; ++y) {
+          q += *J[x] * Z[at[x] * nb + at[y]] * J[y]->transpose();
+        }
+      }
+      q = 0.5 * (q + q.transpose());
       sol.image_redundancy_matrix[index[a]] = Eigen::Matrix2d::Identity() - q;
       sol.image_redundancy[index[a]] = Eigen::Vector2d::Ones() - q.diagonal();
     }

@@ -5,9 +5,13 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <limits>
+#include <numbers>
 #include <optional>
 #include <unordered_set>
 #include <utility>
+
+#include <Eigen/Eigenvalues>
 
 #include "georef/host/project/atomic_write.hpp"
 
@@ -17,6 +21,117 @@ namespace hp = host::project;
 
 const char* to_string(SnoopedKind kind) {
   return kind == SnoopedKind::image_point ? "image" : "control";
+}
+
+double log_erfc(double x) {
+  if (x < 26.0) return std::log(std::erfc(x));
+  // erfc(x) = exp(-x^2) / (x sqrt(pi)) (1 - 1/(2x^2) + 3/(4x^4) - 15/(8x^6) + ...)
+  const double u = 1.0 / (2.0 * x * x);
+  return -x * x - std::log(x * std::sqrt(std::numbers::pi)) +
+         std::log1p(-u + 3.0 * u * u - 15.0 * u * u * u);
+}
+
+double alpha_of_critical_w(double critical_w) {
+  return std::erfc(critical_w / std::numbers::sqrt2);
+}
+
+double equivalent_w(double log_p) {
+  if (!(log_p < 0.0)) return 0.0;
+  // f(w) = ln erfc(w / sqrt 2) - ln p is decreasing and concave, and erfc(x) <= exp(-x^2) puts
+  // sqrt(-2 ln p) at or beyond the root: Newton converges monotonically from there.
+  double w = std::sqrt(-2.0 * log_p);
+  for (int k = 0; k < 60; ++k) {
+    const double le = log_erfc(w / std::numbers::sqrt2);
+    const double slope = -std::sqrt(2.0 / std::numbers::pi) * std::exp(-0.5 * w * w - le);
+    const double step = (le - log_p) / slope;
+    w = std::max(0.0, w - step);
+    if (std::abs(step) <= 1e-13 * std::max(1.0, w)) break;
+  }
+  return w;
+}
+
+double critical_w_of_alpha(double alpha) {
+  return equivalent_w(std::log(alpha));
+}
+
+namespace {
+
+double log_add(double a, double b) {
+  if (a < b) std::swap(a, b);
+  return b == -std::numeric_limits<double>::infinity() ? a : a + std::log1p(std::exp(b - a));
+}
+
+}  // namespace
+
+double chi2_log_survival(double t, int dof) {
+  if (!(t > 0.0)) return 0.0;
+  const double x = 0.5 * t;
+  // Q(k/2, x): Q(s + 1, x) = Q(s, x) + x^s e^-x / Gamma(s + 1), from Q(1/2, x) = erfc(sqrt x)
+  // or Q(1, x) = e^-x.
+  double s = dof % 2 == 1 ? 0.5 : 1.0;
+  double log_q = dof % 2 == 1 ? log_erfc(std::sqrt(x)) : -x;
+  for (; s < 0.5 * dof; s += 1.0) {
+    log_q = log_add(log_q, s * std::log(x) - x - std::lgamma(s + 1.0));
+  }
+  return log_q;
+}
+
+double chi2_critical(double alpha, int dof) {
+  if (dof == 1) {
+    const double w = critical_w_of_alpha(alpha);
+    return w * w;
+  }
+  if (dof == 2) return -2.0 * std::log(alpha);
+  const double target = std::log(alpha);
+  double lo = 0.0, hi = 1.0;
+  while (chi2_log_survival(hi, dof) > target) hi *= 2.0;
+  for (int k = 0; k < 200 && hi - lo > 1e-12 * hi; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    (chi2_log_survival(mid, dof) > target ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+double noncentral_chi2_survival(double t, int dof, double lambda) {
+  if (!(t > 0.0)) return 1.0;
+  if (!(lambda > 0.0)) return std::exp(chi2_log_survival(t, dof));
+  // Far beyond the critical value the power is 1 to double precision.
+  if (std::sqrt(lambda) - std::sqrt(t) > 12.0) return 1.0;
+  // sum_j Poisson(j; lambda / 2) P(chi2(dof + 2 j) > t); P(chi2(k + 2) > t) = P(chi2(k) > t) +
+  // x^(k/2) e^-x / Gamma(k/2 + 1), x = t / 2.
+  const double x = 0.5 * t, m = 0.5 * lambda;
+  double q = std::exp(chi2_log_survival(t, dof));
+  double total = 0.0;
+  const int last = static_cast<int>(m + 12.0 * std::sqrt(m) + 30.0);
+  for (int j = 0; j <= last; ++j) {
+    const double weight = std::exp(j * std::log(m) - m - std::lgamma(j + 1.0));
+    total += weight * q;
+    const double s = 0.5 * dof + j;
+    q = std::min(1.0, q + std::exp(s * std::log(x) - x - std::lgamma(s + 1.0)));
+  }
+  return std::min(1.0, total);
+}
+
+JointTest joint_test(const Eigen::VectorXd& v_w, const Eigen::MatrixXd& R, double min_redundancy) {
+  JointTest jt;
+  const Eigen::MatrixXd sym = 0.5 * (R + R.transpose());
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(sym);
+  for (Eigen::Index i = 0; i < sym.rows(); ++i) {
+    const double lambda = eig.eigenvalues()[i];
+    const Eigen::VectorXd u = eig.eigenvectors().col(i);
+    if (!(lambda >= min_redundancy)) {  // (a NaN is untestable too)
+      Eigen::Index axis = 0;
+      u.cwiseAbs().maxCoeff(&axis);
+      // (reported clamped: an eigenvalue of I - q is 0 to rounding when q is 1)
+      jt.untestable.emplace_back(std::clamp(lambda, 0.0, 1.0), static_cast<int>(axis));
+      continue;
+    }
+    const double z = u.dot(v_w);
+    jt.statistic += z * z / lambda;
+    ++jt.dof;
+  }
+  if (jt.dof > 0) jt.log_p = chi2_log_survival(jt.statistic, jt.dof);
+  return jt;
 }
 
 namespace {
@@ -40,102 +155,200 @@ void check_options(const SnoopingOptions& o) {
   if (o.max_iterations < 1) bad("max_iterations", ">= 1", o.max_iterations);
 }
 
-// One tested observation (image point or control point) of an AT run: its largest |w|.
+// One tested observation (image point or control point) of an AT run.
 struct Candidate {
   SnoopedKind kind = SnoopedKind::image_point;
   std::size_t index = 0;    // into the problem's image_observations() or control_points()
   std::uint32_t image = 0;  // bundle indices
   std::uint32_t point = 0;
-  int component = 0;  // 0..1 (x, y) or 0..2 (e, n, u)
-  double w = 0.0;
+  int component = 0;  // the reported component: 0..1 (x, y) or 0..2 (e, n, u)
+  double w = 0.0;     // its w
   double redundancy = 0.0;
   double residual = 0.0;  // um or m
   double sigma = 0.0;     // um or m
+  int dof = 0;
+  int tested = 0;  // degrees of freedom (joint) or components (per component) tested
+  double statistic = 0.0;
+  double log_p = 0.0;  // the ordering: the smallest p is the worst
+  double w_eq = 0.0;   // computed for the candidates above critical and the worst
 };
 
 constexpr char kImageAxis[2] = {'x', 'y'};
 constexpr char kControlAxis[3] = {'e', 'n', 'u'};
 
 struct Tests {
-  std::vector<Candidate> above;  // |w| > critical, worst first
+  std::vector<Candidate> above;  // w_eq > critical, worst first
   std::vector<Untestable> untestable;
-  std::size_t tested = 0;
+  std::size_t tested = 0;  // degrees of freedom
   double max_abs_w = 0.0;
   std::string worst;
 };
+
+// Orders by significance: the smaller p first, the larger statistic on a tie (p underflow).
+bool more_significant(const Candidate& a, const Candidate& b) {
+  if (a.log_p != b.log_p) return a.log_p < b.log_p;
+  return a.statistic > b.statistic;
+}
+
+// Fills a candidate's test from its whitened residuals `e`, their redundancy block R (axes
+// `axis[0..k)`) and per-axis v, sigma; returns the untestable directions as axis indices.
+template <typename Push>
+bool test_observation(Candidate& c, const Eigen::VectorXd& e, const Eigen::MatrixXd& R,
+                      const int* axis, const double* v, const double* sigma,
+                      const SnoopingOptions& o, Push&& untestable) {
+  const auto k = static_cast<int>(e.size());
+  // The reported component: the largest |w| among the components with r >= min_redundancy (the
+  // largest r when none has).
+  int best = -1;
+  for (int i = 0; i < k; ++i) {
+    if (!(R(i, i) >= o.min_redundancy)) continue;
+    const double w = e[i] / std::sqrt(R(i, i));
+    if (best < 0 || std::abs(w) > std::abs(c.w)) {
+      best = i;
+      c.w = w;
+    }
+  }
+  if (o.joint) {
+    const JointTest jt = joint_test(e, R, o.min_redundancy);
+    for (const auto& [lambda, i] : jt.untestable) untestable(axis[i], lambda);
+    if (jt.dof == 0) return false;
+    if (best < 0) {
+      best = 0;
+      for (int i = 1; i < k; ++i) best = R(i, i) > R(best, best) ? i : best;
+      c.w = R(best, best) > 0.0 ? e[best] / std::sqrt(R(best, best)) : 0.0;
+    }
+    c.dof = jt.dof;
+    c.tested = jt.dof;
+    c.statistic = jt.statistic;
+    c.log_p = jt.log_p;
+  } else {
+    for (int i = 0; i < k; ++i) {
+      if (!(R(i, i) >= o.min_redundancy)) untestable(axis[i], R(i, i));  // (NaN too)
+    }
+    if (best < 0) return false;
+    for (int i = 0; i < k; ++i) c.tested += R(i, i) >= o.min_redundancy ? 1 : 0;
+    c.dof = 1;
+    c.statistic = c.w * c.w;
+    c.log_p = chi2_log_survival(c.statistic, 1);
+  }
+  c.component = axis[best];
+  c.redundancy = R(best, best);
+  c.residual = v[best];
+  c.sigma = sigma[best];
+  return true;
+}
 
 Tests run_tests(const AtProblem& at, const bundle::Solution& s, const SnoopingOptions& o) {
   const bundle::Problem& problem = at.problem;
   Tests t;
   const auto& obs = problem.image_observations();
-  if (s.image_redundancy.size() != obs.size() ||
+  if (s.image_redundancy.size() != obs.size() || s.image_redundancy_matrix.size() != obs.size() ||
       s.control_redundancy.size() != problem.control_points().size()) {
     throw CalibrationError("data snooping: the AT returned no redundancy numbers");
   }
+  const double log_alpha = log_erfc(o.critical_w / std::sqrt(2.0));
   std::optional<Candidate> worst;
   const auto consider = [&](const Candidate& c) {
-    ++t.tested;
-    if (!worst || std::abs(c.w) > std::abs(worst->w)) worst = c;
+    t.tested += static_cast<std::size_t>(c.tested);
+    if (!worst || more_significant(c, *worst)) worst = c;
+    if (c.log_p < log_alpha) t.above.push_back(c);
   };
+  Eigen::VectorXd e(2);
+  Eigen::MatrixXd R(2, 2);
   for (std::size_t k = 0; k < obs.size(); ++k) {
     const bundle::ImageObservation& ob = obs[k];
     const double sigma_um = ob.sigma_mm * 1000.0;
-    std::optional<Candidate> best;
-    for (int c = 0; c < 2; ++c) {
-      const double red = s.image_redundancy[k][c];
-      if (!(red >= o.min_redundancy)) {  // (a NaN would be untestable too)
-        t.untestable.push_back({SnoopedKind::image_point, problem.image_name(ob.image),
-                                problem.point_name(ob.point), kImageAxis[c], red});
-        continue;
-      }
-      const double v_um = s.image_residuals_mm[k][c] * 1000.0;
-      const Candidate cand{SnoopedKind::image_point,           k,   ob.image, ob.point, c,
-                           v_um / (sigma_um * std::sqrt(red)), red, v_um,     sigma_um};
-      consider(cand);
-      if (!best || std::abs(cand.w) > std::abs(best->w)) best = cand;
+    const double v[2] = {s.image_residuals_mm[k][0] * 1000.0, s.image_residuals_mm[k][1] * 1000.0};
+    const double sigma[2] = {sigma_um, sigma_um};
+    constexpr int axis[2] = {0, 1};
+    e << v[0] / sigma_um, v[1] / sigma_um;
+    R = s.image_redundancy_matrix[k];
+    Candidate c;
+    c.kind = SnoopedKind::image_point;
+    c.index = k;
+    c.image = ob.image;
+    c.point = ob.point;
+    if (test_observation(c, e, R, axis, v, sigma, o, [&](int a, double red) {
+          t.untestable.push_back({SnoopedKind::image_point, problem.image_name(ob.image),
+                                  problem.point_name(ob.point), kImageAxis[a], red});
+        })) {
+      consider(c);
     }
-    if (best && std::abs(best->w) > o.critical_w) t.above.push_back(*best);
   }
   if (o.test_control) {
     const auto& controls = problem.control_points();
+    // The control point's redundancy matrix I - W Q_pp W^T from the point covariance (sigma0^2
+    // Q_pp); the diagonal alone (the components as independent) when that is not there or does
+    // not reproduce control_redundancy.
+    const double s2 = s.redundancy > 0 ? s.sigma0 * s.sigma0 : 1.0;
     for (std::size_t k = 0; k < controls.size(); ++k) {
       const bundle::ControlObservation& co = controls[k];
       // build_at_problem's control weights are diagonal (sigma_en, sigma_en, sigma_u), so the
       // whitened components are the L axes; a zero row is a free axis (no observation).
-      const Eigen::Vector3d e = co.sqrt_weight * s.control_residuals_m[k];
-      std::optional<Candidate> best;
-      for (int c = 0; c < 3; ++c) {
-        if (co.sqrt_weight.row(c).isZero()) continue;
-        const double red = s.control_redundancy[k][c];
-        if (!(red >= o.min_redundancy)) {
-          t.untestable.push_back(
-              {SnoopedKind::control_point, {}, problem.point_name(co.point), kControlAxis[c], red});
-          continue;
+      const Eigen::Vector3d ew = co.sqrt_weight * s.control_residuals_m[k];
+      Eigen::Matrix3d full = Eigen::Vector3d(s.control_redundancy[k]).asDiagonal();
+      if (co.point < s.cov_point_L_m2.size() && s2 > 0.0) {
+        const Eigen::Matrix3d q =
+            co.sqrt_weight * (s.cov_point_L_m2[co.point] / s2) * co.sqrt_weight.transpose();
+        const Eigen::Matrix3d r = Eigen::Matrix3d::Identity() - 0.5 * (q + q.transpose());
+        bool same = true;
+        for (int i = 0; i < 3; ++i) {
+          if (!co.sqrt_weight.row(i).isZero() &&
+              !(std::abs(r(i, i) - s.control_redundancy[k][i]) <= 1e-6)) {
+            same = false;
+          }
         }
-        const Candidate cand{SnoopedKind::control_point,
-                             k,
-                             0,
-                             co.point,
-                             c,
-                             e[c] / std::sqrt(red),
-                             red,
-                             s.control_residuals_m[k][c],
-                             1.0 / co.sqrt_weight(c, c)};
-        consider(cand);
-        if (!best || std::abs(cand.w) > std::abs(best->w)) best = cand;
+        if (same) full = r;
       }
-      if (best && std::abs(best->w) > o.critical_w) t.above.push_back(*best);
+      int axis[3];
+      int n = 0;
+      for (int i = 0; i < 3; ++i) {
+        if (!co.sqrt_weight.row(i).isZero()) axis[n++] = i;
+      }
+      if (n == 0) continue;
+      Eigen::VectorXd ec(n);
+      Eigen::MatrixXd Rc(n, n);
+      double v[3], sigma[3];
+      for (int i = 0; i < n; ++i) {
+        ec[i] = ew[axis[i]];
+        v[i] = s.control_residuals_m[k][axis[i]];
+        sigma[i] = 1.0 / co.sqrt_weight(axis[i], axis[i]);
+        for (int j = 0; j < n; ++j) Rc(i, j) = full(axis[i], axis[j]);
+      }
+      Candidate c;
+      c.kind = SnoopedKind::control_point;
+      c.index = k;
+      c.point = co.point;
+      if (test_observation(c, ec, Rc, axis, v, sigma, o, [&](int a, double red) {
+            t.untestable.push_back({SnoopedKind::control_point,
+                                    {},
+                                    problem.point_name(co.point),
+                                    kControlAxis[a],
+                                    red});
+          })) {
+        consider(c);
+      }
     }
   }
-  std::sort(t.above.begin(), t.above.end(),
-            [](const Candidate& a, const Candidate& b) { return std::abs(a.w) > std::abs(b.w); });
+  std::sort(t.above.begin(), t.above.end(), more_significant);
+  for (Candidate& c : t.above) c.w_eq = equivalent_w(c.log_p);
   if (worst) {
-    t.max_abs_w = std::abs(worst->w);
+    t.max_abs_w = equivalent_w(worst->log_p);
+    std::string test;
+    if (o.joint) {
+      char buf[48];
+      std::snprintf(buf, sizeof buf, " chi2(%d) %.1f", worst->dof, worst->statistic);
+      test = buf;
+    } else {
+      test = std::string(" ") + (worst->kind == SnoopedKind::image_point
+                                     ? kImageAxis[worst->component]
+                                     : kControlAxis[worst->component]);
+    }
     t.worst =
-        worst->kind == SnoopedKind::image_point
-            ? "image " + problem.image_name(worst->image) + " point " +
-                  problem.point_name(worst->point) + " " + kImageAxis[worst->component]
-            : "control " + problem.point_name(worst->point) + " " + kControlAxis[worst->component];
+        (worst->kind == SnoopedKind::image_point ? "image " + problem.image_name(worst->image) +
+                                                       " point " + problem.point_name(worst->point)
+                                                 : "control " + problem.point_name(worst->point)) +
+        test;
   }
   return t;
 }
@@ -156,7 +369,7 @@ std::vector<Candidate> select(const std::vector<Candidate>& above, const Snoopin
   };
   mark(above.front());
   const double far = o.batch_factor * o.critical_w;
-  for (std::size_t k = 1; k < above.size() && std::abs(above[k].w) >= far; ++k) {
+  for (std::size_t k = 1; k < above.size() && above[k].w_eq >= far; ++k) {
     const Candidate& c = above[k];
     if (points.count(c.point) != 0) continue;
     if (c.kind == SnoopedKind::image_point && images.count(c.image) != 0) continue;
@@ -294,6 +507,11 @@ SnoopingResult snoop(const hp::Project& project, const AtOptions& at_options,
       rej.redundancy = c.redundancy;
       rej.residual = c.residual;
       rej.sigma = c.sigma;
+      rej.test = options.joint ? "joint" : "w";
+      rej.dof = c.dof;
+      rej.statistic = c.statistic;
+      rej.p_value = std::exp(c.log_p);
+      rej.w_equivalent = c.w_eq;
       const std::size_t pp = tested.project_point[c.point];
       if (c.kind == SnoopedKind::image_point) {
         rej.image = problem.image_name(c.image);
@@ -341,7 +559,7 @@ SnoopingResult snoop(const hp::Project& project, const AtOptions& at_options,
 
 const char* rejected_csv_header() {
   return "iteration,kind,image,point,component,w,redundancy,residual_um,sigma_um,residual_m,"
-         "sigma_m";
+         "sigma_m,test,dof,statistic,p_value,w_equivalent";
 }
 
 void write_rejected_csv(const std::filesystem::path& path, const std::vector<Rejection>& rows) {
@@ -349,12 +567,14 @@ void write_rejected_csv(const std::filesystem::path& path, const std::vector<Rej
   f.printf("%s\n", rejected_csv_header());
   for (const Rejection& r : rows) {
     if (r.kind == SnoopedKind::image_point) {
-      f.printf("%d,image,%s,%s,%c,%.3f,%.4f,%.2f,%.2f,,\n", r.iteration, r.image.c_str(),
+      f.printf("%d,image,%s,%s,%c,%.3f,%.4f,%.2f,%.2f,,", r.iteration, r.image.c_str(),
                r.point.c_str(), r.component, r.w, r.redundancy, r.residual, r.sigma);
     } else {
-      f.printf("%d,control,,%s,%c,%.3f,%.4f,,,%.4f,%.4f\n", r.iteration, r.point.c_str(),
-               r.component, r.w, r.redundancy, r.residual, r.sigma);
+      f.printf("%d,control,,%s,%c,%.3f,%.4f,,,%.4f,%.4f", r.iteration, r.point.c_str(), r.component,
+               r.w, r.redundancy, r.residual, r.sigma);
     }
+    f.printf(",%s,%d,%.3f,%.3e,%.3f\n", r.test.c_str(), r.dof, r.statistic, r.p_value,
+             r.w_equivalent);
   }
   f.commit();
 }

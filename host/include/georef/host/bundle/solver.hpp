@@ -139,8 +139,8 @@ struct Solution {
       Vector6d::Zero();                   ///< of the mount increments with dt (m s, rad s)
   std::vector<Matrix6d> cov_strip_drift;  ///< per strip-drift block
   /// Self-calibration: the 8x8 of [focal, x0, y0 (mm), k1, k2, k3, p1, p2] (fixed ones 0), and
-  /// its covariance with the mount increments (6 x 8). Point covariances and redundancy numbers
-  /// are not computed with self-calibration (their formulas here omit the interior's share).
+  /// its covariance with the mount increments (6 x 8). The point covariances and redundancy
+  /// numbers include the interior orientation's share.
   Eigen::Matrix<double, 8, 8> cov_interior = Eigen::Matrix<double, 8, 8>::Zero();
   Eigen::Matrix<double, 6, 8> cov_mount_interior = Eigen::Matrix<double, 6, 8>::Zero();
 

@@ -1,34 +1,47 @@
-// Data snooping (Baarda): iterated w-tests on the image observations and the ground control of
-// the AT, with the redundancy numbers of the bundle adjustment. See docs/data-snooping.md.
+// Data snooping (Baarda): iterated tests on the image observations and the ground control of the
+// AT, with the redundancy matrices of the bundle adjustment. See docs/data-snooping.md.
 //
-// Each iteration (test round) adjusts the block and tests every observation component on its own:
-//   w = v / (sigma * sqrt(r))
-// v the residual (computed - observed), sigma its A PRIORI standard deviation (camera.json's
-// sigma_image_um for photo coordinates x, y; the survey sigma of a control point's east, north or
-// up axis), r its redundancy number (bundle::Solution::image_redundancy / control_redundancy).
-// Under H0 (no blunder, right sigmas) each w is N(0, 1): this is Baarda's test with the a priori
-// variance factor, not Pope's tau with sigma0 a posteriori (docs/data-snooping.md says why). A good
-// image point has two chances: it is rejected with probability ~2 alpha (0.2 % at 3.29).
-// A component with r < min_redundancy cannot be tested (its w would divide a tiny residual by a
-// tiny number: the blunder hides in the unknowns): it is reported as untestable, never rejected.
+// Each iteration (test round) adjusts the block and tests every observation, an image point's two
+// photo coordinates together and a control point's east, north and up together (the joint test,
+// the default):
+//   T = v_w^T R^+ v_w,   v_w = v / sigma (whitened residual, v = computed - observed),
+//   R = (Q_vv P) block of the observation (2x2 for an image point,
+//       bundle::Solution::image_redundancy_matrix; 3x3 for a control point, I - W Q_pp W^T)
+// sigma the A PRIORI standard deviation (camera.json's sigma_image_um; the survey sigmas), R^+
+// the pseudo-inverse on R's eigen-directions with eigenvalue >= min_redundancy; the number of
+// these is the test's degrees of freedom, and under H0 (no blunder, right sigmas) T ~ chi2(dof).
+// This is Baarda's test with the a priori variance factor, not Pope's tau with sigma0 a
+// posteriori (docs/data-snooping.md says why). Tests of different dof are compared through their
+// p-value, expressed as the equivalent |w| of a 1-D two-sided test (w with erfc(w/sqrt 2) = p):
+// an observation is above critical when that equivalent w > critical_w, i.e. p < alpha =
+// erfc(critical_w / sqrt 2), so a good observation is rejected with probability alpha whatever
+// its dof (0.1 % at 3.29). A 1-D test is the w-test itself: w_eq = |w| = sqrt(T).
+// An eigen-direction with eigenvalue < min_redundancy cannot be tested (a blunder along it hides
+// in the unknowns): it is reported as untestable; an observation with no testable direction is
+// never rejected. SnoopingOptions::joint = false gives the per-component w-test instead
+// (w = v / (sigma sqrt(r)) on each coordinate, r the diagonal of R; a point rejected by its
+// largest |w|: ~2 alpha per good image point).
 //
-// The observation with the largest |w| above critical_w is rejected and the AT re-run: an image
-// point (x and y together, by the larger of its two |w|) is removed from the project; a control
-// point becomes a check point (its surveyed coordinates stay for the check-point comparison, its
-// image points stay). To keep it fast, further observations are rejected in the same iteration
-// when their |w| is at least batch_factor * critical_w AND they share neither the image nor the
-// point with any observation already rejected in this iteration (a blunder's echo is largest in
-// the observations of its own point and image; see docs/data-snooping.md). batch_factor =
-// infinity gives the textbook one-at-a-time procedure. The rounds after the first adjust the
-// previous problem minus its rejections from the previous solution (2-4 Gauss-Newton steps
-// instead of 5, no forward intersections); the result is always run_at of the cleaned project.
+// The observation with the largest equivalent w above critical_w is rejected and the AT re-run: an
+// image point (x and y together) is removed from the project; a control point becomes a check
+// point (its surveyed coordinates stay for the check-point comparison, its image points stay). To
+// keep it fast, further observations are rejected in the same iteration when their equivalent w is
+// at least batch_factor * critical_w AND they share neither the image nor the point with any
+// observation already rejected in this iteration (a blunder's echo is largest in the observations
+// of its own point and image; see docs/data-snooping.md). batch_factor = infinity gives the
+// textbook one-at-a-time procedure. The rounds after the first adjust the previous problem minus
+// its rejections from the previous solution (2-4 Gauss-Newton steps instead of 5, no forward
+// intersections); the result is always run_at of the cleaned project.
 #pragma once
 
 #include <cstddef>
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "georef/host/bundle/solver.hpp"
 #include "georef/host/calibration/at.hpp"
@@ -37,17 +50,23 @@
 namespace georef::host::calibration {
 
 /// Critical value of |w| for a two-sided test at alpha0 = 0.001 (the standard normal's 0.9995
-/// quantile): Baarda's classical choice, with beta0 = 0.80 and lambda0 = 17.07.
+/// quantile): Baarda's classical choice, with beta0 = 0.80 and lambda0 = 17.07. With the joint
+/// test it sets alpha = erfc(3.29 / sqrt 2) = 0.001 per observation (chi2(2) critical 13.81).
 inline constexpr double kDefaultCriticalW = 3.29;
 
 struct SnoopingOptions {
-  /// |w| above this rejects (unitless, > 0; the two-sided N(0, 1) quantile of the chosen alpha0).
+  /// Equivalent w above this rejects (unitless, > 0; the two-sided N(0, 1) quantile of the chosen
+  /// alpha: alpha = erfc(critical_w / sqrt 2), critical_w_of_alpha() the other way).
   double critical_w = kDefaultCriticalW;
-  /// Components whose redundancy number is below this are not tested (unitless, in [0, 1)).
+  /// Eigen-directions of an observation's redundancy matrix (joint) or components (per
+  /// component) whose redundancy is below this are not tested (unitless, in [0, 1)).
   double min_redundancy = 0.05;
-  /// Several rejections per iteration only at |w| >= batch_factor * critical_w (>= 1; infinity:
+  /// Several rejections per iteration only at w_eq >= batch_factor * critical_w (>= 1; infinity:
   /// one at a time). See the header comment for the other condition.
   double batch_factor = 2.0;
+  /// The joint test per observation (chi2 with 2 dof for an image point, up to 3 for a control
+  /// point); false: Baarda's w-test on each coordinate separately (the earlier procedure).
+  bool joint = true;
   /// The largest number of test rounds (>= 1). When the last one still has |w| > critical_w,
   /// the result is its AT, with nothing rejected after it (SnoopingResult::converged false).
   int max_iterations = 500;
@@ -62,17 +81,29 @@ const char* to_string(SnoopedKind kind);
 struct Rejection {
   int iteration = 0;  ///< 1-based test round whose residuals rejected it
   SnoopedKind kind = SnoopedKind::image_point;
-  std::string image;      ///< image id; empty for a control point
-  std::string point;      ///< point id
-  char component = 'x';   ///< the component with the largest |w|: x, y (image); e, n, u (control)
-  double w = 0.0;         ///< its w (signed, unitless)
-  double redundancy = 0;  ///< its redundancy number r
+  std::string image;  ///< image id; empty for a control point
+  std::string point;  ///< point id
+  /// The tested component with the largest |w| (r >= min_redundancy when there is one): x, y
+  /// (image); e, n, u (control). With the joint test it only describes the observation.
+  char component = 'x';
+  double w = 0.0;         ///< its w = v / (sigma sqrt(r)) (signed, unitless)
+  double redundancy = 0;  ///< its redundancy number r (the diagonal element of R)
   /// Its residual v = computed - observed: um for an image point, m for a control axis.
   double residual = 0.0;
   double sigma = 0.0;  ///< its a priori sigma, same unit as residual
+  /// The test that rejected it: "joint" (T = v_w^T R^+ v_w against chi2(dof)) or "w" (the
+  /// per-component w-test, T = w^2, dof 1).
+  std::string test = "joint";
+  int dof = 0;                ///< degrees of freedom of the test (1..3)
+  double statistic = 0.0;     ///< T (unitless)
+  double p_value = 0.0;       ///< P(chi2(dof) > T)
+  double w_equivalent = 0.0;  ///< the 1-D |w| of the same p-value, compared with critical_w
 };
 
-/// An observation component that cannot be tested (r < min_redundancy) in the final AT.
+/// An observation component that cannot be tested in the final AT. Joint test: an eigen-direction
+/// of the observation's redundancy matrix with eigenvalue < min_redundancy, named by the axis it
+/// is closest to (its largest component), `redundancy` the eigenvalue. Per component: a component
+/// with r < min_redundancy.
 struct Untestable {
   SnoopedKind kind = SnoopedKind::image_point;
   std::string image;  ///< empty for a control point
@@ -86,13 +117,15 @@ struct SnoopingIteration {
   int iteration = 0;  ///< 1-based
   double sigma0_um = 0.0;
   long redundancy = 0;             ///< of the AT
-  std::size_t tested = 0;          ///< components tested
-  std::size_t untestable = 0;      ///< components with r < min_redundancy
-  std::size_t above_critical = 0;  ///< tested components with |w| > critical_w
-  double max_abs_w = 0.0;          ///< over the tested components (0 when none)
-  std::string worst;               ///< "image 12 point 4711 y" / "control A17 u"; empty when none
-  std::size_t rejected = 0;        ///< observations rejected after this run
-  double seconds = 0.0;            ///< wall time of the run and the tests
+  std::size_t tested = 0;          ///< degrees of freedom tested (components, per component)
+  std::size_t untestable = 0;      ///< directions (components) not tested
+  std::size_t above_critical = 0;  ///< tested observations with w_eq > critical_w
+  double max_abs_w = 0.0;          ///< the largest w_eq (|w| per component; 0 when none)
+  /// "image 12 point 4711 chi2(2) 45.1" / "control A17 chi2(3) 20.3" / "image 12 point 4711 y"
+  /// (per component); empty when none.
+  std::string worst;
+  std::size_t rejected = 0;  ///< observations rejected after this run
+  double seconds = 0.0;      ///< wall time of the run and the tests
 };
 
 struct SnoopingResult {
@@ -109,7 +142,7 @@ struct SnoopingResult {
   bool converged = false;  ///< the last run had no |w| > critical_w
   std::size_t rejected_image_points = 0;
   std::size_t rejected_control_points = 0;
-  double max_abs_w = 0.0;  ///< of the last run
+  double max_abs_w = 0.0;  ///< the largest w_eq of the last run
 };
 
 /// Snoops `project` (already selected; its AT as run_at builds it). Throws CalibrationError on an
@@ -120,6 +153,38 @@ struct SnoopingResult {
 SnoopingResult snoop(const project::Project& project, const AtOptions& at_options = {},
                      const bundle::Options& solver = {}, const SnoopingOptions& options = {},
                      const std::function<void(const SnoopingIteration&)>& on_iteration = {});
+
+// The statistics of the tests (closed forms; exposed for the tests and the measurements).
+
+/// ln erfc(x) for x >= 0, accurate far in the tail (an asymptotic series beyond x = 26).
+double log_erfc(double x);
+/// alpha of a two-sided 1-D test with critical |w|: erfc(w / sqrt 2) (3.29 -> 0.001).
+double alpha_of_critical_w(double critical_w);
+/// The inverse: the w with erfc(w / sqrt 2) = alpha, alpha in (0, 1].
+double critical_w_of_alpha(double alpha);
+/// ln P(chi2(dof) > t), t >= 0, dof >= 1 (closed forms: dof 2 is -t / 2).
+double chi2_log_survival(double t, int dof);
+/// The chi2(dof) quantile with P(chi2(dof) > c) = alpha: dof 1 critical_w_of_alpha^2, dof 2
+/// -2 ln alpha (closed form), others solved on chi2_log_survival.
+double chi2_critical(double alpha, int dof);
+/// The equivalent 1-D w of a p-value given as ln p (<= 0): w >= 0 with ln erfc(w / sqrt 2) = ln p.
+double equivalent_w(double log_p);
+/// P(chi2'(dof, lambda) > t), the noncentral chi-square's survival: the power of the test of
+/// critical value t against a blunder of noncentrality lambda (b_w^T R b_w for a whitened
+/// blunder b_w of the observation).
+double noncentral_chi2_survival(double t, int dof, double lambda);
+
+/// The joint test of one observation.
+struct JointTest {
+  int dof = 0;             ///< eigen-directions tested (0: untestable)
+  double statistic = 0.0;  ///< T = sum over them of (u_i^T v_w)^2 / lambda_i
+  double log_p = 0.0;      ///< ln P(chi2(dof) > T) (0 when dof = 0)
+  /// The eigen-directions not tested: eigenvalue and the index of the axis closest to it.
+  std::vector<std::pair<double, int>> untestable;
+};
+/// `v_w` the whitened residuals, `R` their redundancy matrix (symmetric, eigenvalues in [0, 1];
+/// size 1..3).
+JointTest joint_test(const Eigen::VectorXd& v_w, const Eigen::MatrixXd& R, double min_redundancy);
 
 /// rejected.csv (docs/project-folder.md): one row per rejection. Throws WriteError.
 const char* rejected_csv_header();
