@@ -125,6 +125,22 @@ struct Daemon::State final : core::EoSink {
   std::uint64_t pps_sequence = 0;
   std::uint64_t fifo_other_lines = 0;
 
+  // Batched serial reads ([receiver] read_batch_ms; docs/georefd.md "Batched serial reads").
+  // Prompt mode: the port is in the poll set and read at every wake-up, as long as a camera edge
+  // waits for its bracketing navigation (or a drain stopped at its bound). Batch mode otherwise:
+  // the port is left out of the poll set and drained when `next_drain_ns` comes, or at once when
+  // a camera edge arrives.
+  struct SerialMode {
+    std::int64_t batch_ns = 0;         // 0: always prompt
+    std::int64_t next_drain_ns = 0;    // batch mode: the next drain (one batch after the last read)
+    bool backlog = false;              // the last pass stopped at its bound with more to read
+    bool prompt = true;                // the mode of the current loop turn
+    std::uint64_t batch_drains = 0;    // drains by the batch timer
+    std::uint64_t edge_drains = 0;     // drains at a camera edge that came in batch mode
+    std::uint64_t early_drains = 0;    // drains at a wake-up for something else, late in a batch
+    std::uint64_t prompt_windows = 0;  // switches from batch to prompt mode
+  } batching;
+
   int signal_fd = -1;
   bool stop = false;
   bool input_ended = false;
@@ -213,12 +229,22 @@ struct Daemon::State final : core::EoSink {
 
   // --- inputs ------------------------------------------------------------------------------------
 
+  /// Reads the port until it has nothing more (a short read), at most 16 buffers per pass so
+  /// that a flooding port cannot starve the edges (then `batching.backlog`: the next turn reads
+  /// on).
   void service_receiver() {
     if (!receiver) return;
+    batching.backlog = false;
+    batching.next_drain_ns = read_pass() + batching.batch_ns;
+  }
+
+  // One pass of service_receiver(); returns the time of its last read.
+  std::int64_t read_pass() {
     std::uint8_t buf[4096];
-    // Bounded per turn so that a flooding port cannot starve the edges.
+    std::int64_t last_read_ns = 0;
     for (int i = 0; i < 16; ++i) {
       const hal::ReadResult r = receiver->read(buf, sizeof buf);
+      last_read_ns = r.t_mono_ns;
       if (r.status == hal::ReadStatus::kData) {
         advance_timer(r.t_mono_ns);
         if (recording) recorder.append_bytes(0, r.t_mono_ns, buf, r.bytes);
@@ -226,15 +252,22 @@ struct Daemon::State final : core::EoSink {
         bytes_read_ns = r.t_mono_ns;
         pipeline.on_bytes(r.t_mono_ns, buf, r.bytes);
         in_bytes = false;
-        if (r.bytes < sizeof buf) return;  // drained: poll says when there is more
+        if (r.bytes < sizeof buf) return last_read_ns;  // drained: poll or the batch says when
         continue;
       }
       if (r.status == hal::ReadStatus::kEnd ||
           (r.status == hal::ReadStatus::kDown && !receiver_device->can_reopen())) {
         input_ended = true;
       }
-      return;
+      return last_read_ns;
     }
+    batching.backlog = true;  // 16 full buffers: there is probably more
+    return last_read_ns;
+  }
+
+  /// Whether this loop turn reads the port promptly (see SerialMode).
+  [[nodiscard]] bool serial_prompt() const {
+    return batching.batch_ns == 0 || batching.backlog || pipeline.georeferencer().pending() > 0;
   }
 
   void service_camera_gpio() {
@@ -347,7 +380,9 @@ struct Daemon::State final : core::EoSink {
         "(%.4f %% of a core; process user %.3f s, system %.3f s); latency p50 %.0f us p99 %.0f us "
         "(%" PRIu64
         "); feed clients %zu; "
-        "allocations since start-up %lld",
+        "allocations since start-up %lld; serial: %" PRIu64 " reads (%" PRIu64
+        " empty), batch %.0f ms, %" PRIu64 " timed drains, %" PRIu64 " early drains, %" PRIu64
+        " edge drains, %" PRIu64 " prompt windows",
         up_s, port_state, pc.bytes, frames, crc, skipped,
         receiver ? receiver->counters().reopens : 0, core::to_string(pc.last_nav_status),
         pc.nav_samples, pc.nav_rejected, core::to_string(clock.status), pc.pps_edges,
@@ -356,7 +391,10 @@ struct Daemon::State final : core::EoSink {
         rc ? rc->records_dropped : 0, feed.counters().dropped_slow, recording ? "on" : "off",
         rc && rc->disk_full ? " (DISK FULL)" : "", cpu_s, up_s > 0 ? 100.0 * cpu_s / up_s : 0.0,
         user_s, system_s, latency.quantile_us(0.5), latency.quantile_us(0.99), latency.total(),
-        feed.clients(), allocations);
+        feed.clients(), allocations, receiver ? receiver->counters().reads : 0,
+        receiver ? receiver->counters().empty_reads : 0,
+        1e-6 * static_cast<double>(batching.batch_ns), batching.batch_drains, batching.early_drains,
+        batching.edge_drains, batching.prompt_windows);
     if (n < 0) return 0;
     return std::min(static_cast<std::size_t>(n), capacity - 1);
   }
@@ -531,6 +569,8 @@ bool Daemon::start(std::string& error) {
   if (!s.open_receiver(error)) return false;
   s.apply_realtime();
 
+  s.batching.batch_ns = s.config.pipeline.events_from_marks ? 0 : s.config.read_batch_ns;
+  s.batching.next_drain_ns = now_mono;
   s.start_mono_ns = now_mono;
   s.start_cpu_s = cpu_seconds();
   s.next_status_ns = s.config.status_interval_s > 0
@@ -560,7 +600,12 @@ int Daemon::run() {
     // recorder's flush, the status line, the kernel PPS fetch and the watchdog.
     for (pollfd& p : fds) p = pollfd{-1, POLLIN, 0};
     fds[kSignal].fd = s.signal_fd;
-    fds[kReceiver].fd = s.receiver ? s.receiver->poll_fd() : -1;
+    // The port: in the poll set in prompt mode; in batch mode drained on time (below).
+    const bool prompt = s.serial_prompt();
+    if (prompt && !s.batching.prompt) ++s.batching.prompt_windows;
+    s.batching.prompt = prompt;
+    const int receiver_fd = s.receiver ? s.receiver->poll_fd() : -1;
+    fds[kReceiver].fd = prompt ? receiver_fd : -1;
     if (s.config.camera.kind == EdgeInputKind::kGpio) fds[kCamera].fd = s.camera_gpio.poll_fd();
     if (s.config.pps.kind == EdgeInputKind::kGpio) fds[kPps].fd = s.pps_gpio.poll_fd();
     for (std::size_t i = 0; i < s.fifo_count; ++i) {
@@ -572,6 +617,7 @@ int Daemon::run() {
     // The timer's ticks run before every input anyway (advance_timer); waking up for one only
     // matters while events wait for navigation that may never come.
     std::int64_t wake = s.pipeline.georeferencer().pending() > 0 ? s.next_tick_ns : INT64_MAX;
+    if (!prompt && receiver_fd >= 0) wake = std::min(wake, s.batching.next_drain_ns);
     if (s.receiver && s.receiver->next_maintenance_ns() >= 0) {
       wake = std::min(wake, s.receiver->next_maintenance_ns());
     }
@@ -598,6 +644,7 @@ int Daemon::run() {
     const std::int64_t turn = mono_now();
     s.advance_timer(turn);
     if (fds[kSignal].revents != 0) s.handle_signals();
+    const std::uint64_t camera_edges_before = s.pipeline.counters().camera_edges;
     if (fds[kCamera].revents != 0) s.service_camera_gpio();
     if (fds[kPps].revents != 0) s.service_pps_gpio();
     for (std::size_t i = 0; i < s.fifo_count; ++i) {
@@ -607,7 +654,24 @@ int Daemon::run() {
       s.service_pps_kernel();
       s.next_kernel_pps_ns = turn + kKernelPpsServiceNs;
     }
-    if (fds[kReceiver].revents != 0) s.service_receiver();
+    if (prompt) {
+      if (fds[kReceiver].revents != 0) s.service_receiver();
+    } else if (receiver_fd >= 0) {
+      // Batch mode: a camera edge drains the port at once (its bracketing solution may already
+      // be there; from now on the reads are prompt), else the batch timer does.
+      if (s.pipeline.counters().camera_edges != camera_edges_before) {
+        ++s.batching.edge_drains;
+        s.service_receiver();
+      } else if (turn >= s.batching.next_drain_ns) {
+        ++s.batching.batch_drains;
+        s.service_receiver();
+      } else if (ready > 0 && turn >= s.batching.next_drain_ns - s.batching.batch_ns / 2) {
+        // Awake anyway (a PPS edge, a signal, ...) and more than half a batch since the last
+        // drain: one read now instead of a wake-up of its own soon.
+        ++s.batching.early_drains;
+        s.service_receiver();
+      }
+    }
     if (fds[kFeed].revents != 0) s.feed.accept_clients();
 
     const std::int64_t after = mono_now();
@@ -628,6 +692,8 @@ int Daemon::run() {
   // Drain: the timer up to now, a stop note (so that a replay runs the same ticks), then every
   // event still waiting is resolved and written.
   sd_notify(0, "STOPPING=1");
+  // What waits in the port's buffer (up to a batch in batch mode) goes in first.
+  if (s.receiver && s.receiver->poll_fd() >= 0) s.service_receiver();
   const std::int64_t end = mono_now();
   s.advance_timer(end);
   if (s.recording) s.recorder.append_note(end, kNoteStop, "georefd stop");

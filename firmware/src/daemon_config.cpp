@@ -63,8 +63,8 @@ class Reader {
       bool known = false;
       for (auto a : allowed) known = known || key.str() == a;
       if (!known) {
-        throw Failure{where(key.source()) + ": " + std::string(name) + "." + std::string(key.str()) +
-                      ": unknown key; expected one of " + join(allowed)};
+        throw Failure{where(key.source()) + ": " + std::string(name) + "." +
+                      std::string(key.str()) + ": unknown key; expected one of " + join(allowed)};
       }
     }
     return table;
@@ -204,9 +204,10 @@ std::int64_t ms_to_ns(double ms) {
   return std::llround(ms * 1e6);
 }
 
-void read_receiver(const Reader& r, DaemonConfig& c) {
-  const toml::table* t = r.section("receiver", {"path", "kind", "protocol", "baud", "data_bits",
-                                                "parity", "stop_bits", "flow_control"});
+const toml::table* read_receiver(const Reader& r, DaemonConfig& c) {
+  const toml::table* t =
+      r.section("receiver", {"path", "kind", "protocol", "baud", "data_bits", "parity", "stop_bits",
+                             "flow_control", "read_batch_ms"});
   if (t == nullptr) throw Failure{c.source_path + ": [receiver]: missing; expected the section"};
   c.port_path = r.required_text(t, "receiver", "path",
                                 "the receiver's device (e.g. \"/dev/ttyUSB0\") or a pty/FIFO path");
@@ -225,6 +226,35 @@ void read_receiver(const Reader& r, DaemonConfig& c) {
   c.serial.stop_bits = static_cast<int>(r.integer(t, "receiver", "stop_bits", 1, 1, 2));
   c.serial.flow = static_cast<hal::FlowControl>(
       r.choice(t, "receiver", "flow_control", {"none", "xonxoff", "rtscts", "dtrdsr"}, 0));
+  c.read_batch_ns = ms_to_ns(r.number(t, "receiver", "read_batch_ms",
+                                      static_cast<double>(kDefaultReadBatchNs) / 1e6, 0.0, 200.0));
+  // What a batch holds must fit the kernel's buffer of the port (64 KiB of tty flip buffers
+  // behind the line discipline's 4 KiB): at most half of it, at 10 bits per byte.
+  const double batch_bytes = static_cast<double>(c.read_batch_ns) * 1e-9 * c.serial.baud / 10.0;
+  if (batch_bytes > 32768.0 && !r.has(t, "read_batch_ms")) {
+    c.read_batch_ns =
+        static_cast<std::int64_t>(32768.0 * 10.0 * 1e9 / c.serial.baud);  // the default
+  } else if (batch_bytes > 32768.0) {
+    r.fail(r.node(t, "read_batch_ms"), "receiver.read_batch_ms",
+           "at most " + std::to_string(static_cast<int>(32768.0 * 10.0 * 1e3 / c.serial.baud)) +
+               " ms at baud " + std::to_string(c.serial.baud) +
+               " (a batch must fit in 32 KiB, half the kernel's buffer of the port)");
+  }
+  return t;
+}
+
+// Batched reads need a host edge to say when to read promptly. With receiver marks the event is
+// only known once its bytes are read, and the bracketing solution often comes in the same batch:
+// batching would delay the EO by up to the batch. So marks read promptly; asking otherwise is an
+// error at the key (the default just does not apply).
+void check_read_batch(const Reader& r, const toml::table* receiver, DaemonConfig& c) {
+  if (c.camera.kind != EdgeInputKind::kMarks) return;
+  if (r.has(receiver, "read_batch_ms") && c.read_batch_ns > 0) {
+    r.fail(r.node(receiver, "read_batch_ms"), "receiver.read_batch_ms",
+           "0 with camera.source = \"marks\" (the events are in the stream: their EO would wait "
+           "for the batch)");
+  }
+  c.read_batch_ns = 0;
 }
 
 void read_gpio_line(const Reader& r, const toml::table* t, std::string_view section,
@@ -470,8 +500,9 @@ ConfigResult parse_daemon_config(const std::string& text, const std::string& nam
     DaemonConfig c;
     c.source_path = name;
     c.source_text = text;
-    read_receiver(r, c);
+    const toml::table* receiver = read_receiver(r, c);
     read_camera(r, c);
+    check_read_batch(r, receiver, c);
     read_pps(r, c);
     read_calibration(r, c, loader, context);
     read_frame(r, c);

@@ -97,7 +97,8 @@ struct DaemonSetup {
   bool feed = false;
   double status_interval_s = 0.0;
   std::string binary = kGeorefd;
-  std::string extra;  // appended TOML
+  std::string extra;           // appended TOML
+  std::string receiver_extra;  // TOML lines for [receiver] (e.g. "read_batch_ms = 0\n")
 
   [[nodiscard]] std::string eo_path() const {
     return dir + (format == "csv" ? "/eo.csv" : "/eo.jsonl");
@@ -110,7 +111,8 @@ struct DaemonSetup {
   void write_config() const {
     std::ofstream f(config_path());
     f << "[receiver]\npath = \"" << pty() << "\"\nkind = \"fd\"\nprotocol = \"" << protocol
-      << "\"\n\n[camera]\nsource = \"" << camera_source << "\"\n";
+      << "\"\n"
+      << receiver_extra << "\n[camera]\nsource = \"" << camera_source << "\"\n";
     if (camera_source == "edge-fifo") f << "fifo = \"" << edges() << "\"\nfifo_line = 0\n";
     f << "delay_ms = " << delay_ms << "\nexposure_ms = " << exposure_ms << "\n\n[pps]\nsource = \""
       << pps_source << "\"\n";

@@ -152,6 +152,60 @@ TEST(DaemonConfig, RejectsEachMistakeWithItsLine) {
   }
 }
 
+TEST(DaemonConfig, ReadBatchDefaultRangeAndMarks) {
+  // Default with host edges: batched; explicit values; 0 = prompt reads.
+  const ConfigResult d = parse_daemon_config(kGood, "georefd.toml");
+  ASSERT_TRUE(d.config) << d.error;
+  EXPECT_EQ(d.config->read_batch_ns, kDefaultReadBatchNs);
+  const ConfigResult b =
+      parse_daemon_config(edited("baud = 460800", "baud = 460800\nread_batch_ms = 25.5"), "g.toml");
+  ASSERT_TRUE(b.config) << b.error;
+  EXPECT_EQ(b.config->read_batch_ns, 25'500'000);
+  const ConfigResult z =
+      parse_daemon_config(edited("baud = 460800", "baud = 460800\nread_batch_ms = 0"), "g.toml");
+  ASSERT_TRUE(z.config) << z.error;
+  EXPECT_EQ(z.config->read_batch_ns, 0);
+
+  // Out of range, wrong type, more than the kernel buffers at this baud: file:line:column.
+  const BadCase cases[] = {
+      {"baud = 460800", "baud = 460800\nread_batch_ms = 250",
+       "georefd.toml:5:17: receiver.read_batch_ms: expected a number in [0, 200], not 250"},
+      {"baud = 460800", "baud = 460800\nread_batch_ms = \"fast\"",
+       "georefd.toml:5:17: receiver.read_batch_ms: expected a number in [0, 200]"},
+      {"baud = 460800", "baud = 4000000\nread_batch_ms = 100",
+       "georefd.toml:5:17: receiver.read_batch_ms: expected at most 81 ms at baud 4000000"},
+  };
+  for (const BadCase& c : cases) {
+    const ConfigResult r = parse_daemon_config(edited(c.from, c.to), "georefd.toml");
+    EXPECT_FALSE(r.config) << c.to;
+    EXPECT_NE(r.error.find(c.expected_error), std::string::npos)
+        << "edit '" << c.to << "' gave: " << r.error;
+  }
+  // The default shrinks to what the buffer holds at a high baud instead of failing.
+  const ConfigResult fast =
+      parse_daemon_config(edited("baud = 460800", "baud = 4000000"), "g.toml");
+  ASSERT_TRUE(fast.config) << fast.error;
+  EXPECT_EQ(fast.config->read_batch_ns, 81'920'000);
+
+  // Receiver marks: the events are in the stream, so the reads stay prompt; asking for batches
+  // there is an error at the key.
+  std::string marks = kGood;
+  marks.replace(marks.find("source = \"gpio\""), std::string("source = \"gpio\"").size(),
+                "source = \"marks\"");
+  const ConfigResult m = parse_daemon_config(marks, "g.toml");
+  ASSERT_TRUE(m.config) << m.error;
+  EXPECT_EQ(m.config->read_batch_ns, 0);
+  marks.replace(marks.find("baud = 460800"), 13, "baud = 460800\nread_batch_ms = 20");
+  const ConfigResult mb = parse_daemon_config(marks, "g.toml");
+  ASSERT_FALSE(mb.config);
+  EXPECT_NE(mb.error.find("g.toml:5:17: receiver.read_batch_ms: expected 0 with camera.source = "
+                          "\"marks\""),
+            std::string::npos)
+      << mb.error;
+  marks.replace(marks.find("read_batch_ms = 20"), 18, "read_batch_ms = 0");
+  EXPECT_TRUE(parse_daemon_config(marks, "g.toml").config);
+}
+
 TEST(DaemonConfig, MissingSectionsAndFiles) {
   EXPECT_NE(parse_daemon_config("[camera]\nsource = \"marks\"\n", "a.toml")
                 .error.find("a.toml: [receiver]: missing"),

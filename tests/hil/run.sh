@@ -3,6 +3,7 @@
 # (Debian's arm64 kernel), the receiver stream into a 16550 UART, camera pulses on the PL061 GPIO
 # line 3 through QMP, the PPS over a second UART. Called by scripts/hil.sh.
 # Usage: tests/hil/run.sh GEOREFD_ARM64 HOST_TOOLS_DIR [WORK_DIR]
+# GEOREF_HIL_READ_BATCH_MS sets the guest's [receiver] read_batch_ms (default: georefd's, 100).
 # Exit: 0 passed, 1 failed, 77 skipped (qemu, the cross compiler or the arm64 packages missing).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -85,6 +86,7 @@ path = "/dev/ttyS0"
 kind = "serial"
 protocol = "novatel"
 baud = 460800
+${GEOREF_HIL_READ_BATCH_MS:+read_batch_ms = ${GEOREF_HIL_READ_BATCH_MS}}
 
 [camera]
 source = "gpio"

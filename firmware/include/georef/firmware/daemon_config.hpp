@@ -39,6 +39,9 @@ struct EdgeInputConfig {
 
 enum class EoFormat : std::uint8_t { kCsv, kJsonLines };
 
+/// The default of [receiver] read_batch_ms (docs/performance.md, "georefd": what it saves).
+inline constexpr std::int64_t kDefaultReadBatchNs = 100'000'000;
+
 struct DaemonConfig {
   std::string source_path;       ///< the configuration file (for messages and the recording)
   std::string source_text;       ///< its content (recorded at start, so that replay uses the same)
@@ -48,6 +51,11 @@ struct DaemonConfig {
   std::string port_path;
   PortKind port_kind = PortKind::kSerial;
   hal::SerialSettings serial;
+  /// read_batch_ms: while no camera edge waits for the navigation that brackets it, the port is
+  /// not polled at every byte but drained every this often; an edge drains it at once and the
+  /// reads stay prompt until its EO is written (docs/georefd.md). 0: always prompt. Always 0
+  /// with camera.source = "marks" (the events are in the stream itself).
+  std::int64_t read_batch_ns = kDefaultReadBatchNs;
 
   // [camera], [pps], [navigation], [frame], [calibration]: everything the pipeline needs.
   PipelineConfig pipeline;
