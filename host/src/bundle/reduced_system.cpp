@@ -19,17 +19,38 @@ namespace {
 // leaves pivots of 1e-9 .. 1e-7 (measured: an image seeing 3 collinear points); the images of
 // regular blocks have pivots > 1e-4 (measured on the test and benchmark blocks).
 constexpr double kPivotTolerance = 1e-7;
+
 }  // namespace
 
 struct ReducedCameraSystem::Impl {
   cholmod_common common{};
+  // A = tril(P S P^T), scaled: the lower triangle of the permuted matrix in CSC, the form the
+  // supernodal factorisation consumes (cholmod_factorize used to transpose and permute an
+  // upper-triangular S into it on every call, and allocate it anew).
   cholmod_sparse* A = nullptr;
   cholmod_factor* L = nullptr;
   std::vector<double> scale;   // S_scaled = D S D, D = diag(scale)
   std::vector<int> iperm;      // original scalar index -> position in the factor
   std::vector<int> col_super;  // factor column -> supernode
   std::vector<double> Z;       // selected inverse, in L's supernodal layout
-  double flops = 0.0;          // of the chosen ordering's factorisation
+  // Slot t = (i, k) of S lands in A's block column slot_col[t] (a permuted block index); in
+  // column c of that block column its 6 rows start slot_off[t] entries after the diagonal
+  // block's 6 - c (unused for a diagonal slot). slot_transposed[t]: stored as block (k, i), the
+  // ordering having put block i before block k.
+  std::vector<int> slot_col;
+  std::vector<int> slot_off;
+  std::vector<unsigned char> slot_transposed;
+  // Workspace of the numeric factorisation (sized in set_pattern).
+  std::vector<int> map;   // factor row -> its position in the current supernode
+  std::vector<int> head;  // supernode -> first descendant that updates it next
+  std::vector<int> next;  // descendant -> the next one in the same list
+  std::vector<int> lpos;  // descendant -> its first row not yet used in updates
+  std::vector<int> rel;   // update rows -> positions in the target supernode
+  std::vector<double> C;  // one update
+  std::vector<double> work_zrr, work_y, work_zrd;  // of the selected inversion
+  double flops = 0.0;                              // of the chosen ordering's factorisation
+  /// L = chol(A) into L's supernodal layout; the factor column of a non-positive pivot, or -1.
+  long numeric_factorize();
   Impl() {
     cholmod_start(&common);
     common.supernodal = CHOLMOD_SUPERNODAL;
@@ -42,6 +63,95 @@ struct ReducedCameraSystem::Impl {
     cholmod_finish(&common);
   }
 };
+
+// Left-looking supernodal Cholesky on CHOLMOD's symbolic factor (its supernodes, their rows and
+// the layout of L->x), the scheme of cholmod_super_numeric without its per-supernode overhead
+// (BLAS and OpenMP calls, a transposed copy of A per call): the reduced systems of two-step-corr
+// (block tridiagonal plus the mount's border) are mostly 6-column supernodes of 12-18 rows, where
+// that overhead was most of the time; Eigen's products (no fixed-size kernels needed) are as fast
+// as the system's BLAS on the large fronts of a bundle block too.
+// Supernode s is assembled from A's columns, updated by every earlier supernode d with rows in
+// s's columns (d is kept in the list head[s] until then, lpos[d] its first such row), then
+// factorised: L_D = chol(A_D), L_R = A_R L_D^-T.
+long ReducedCameraSystem::Impl::numeric_factorize() {
+  using MatrixXdC = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
+  using Block = Eigen::Map<MatrixXdC>;
+  cholmod_factor& F = *L;
+  const auto nsuper = static_cast<int>(F.nsuper);
+  const auto* super = static_cast<const int*>(F.super);
+  const auto* pi = static_cast<const int*>(F.pi);
+  const auto* px = static_cast<const int*>(F.px);
+  const auto* Ls = static_cast<const int*>(F.s);
+  auto* Lx = static_cast<double*>(F.x);
+  const auto* Ap = static_cast<const int*>(A->p);
+  const auto* Ai = static_cast<const int*>(A->i);
+  const auto* Ax = static_cast<const double*>(A->x);
+  std::fill(head.begin(), head.end(), -1);
+  for (int s = 0; s < nsuper; ++s) {
+    const int k1 = super[s], k2 = super[s + 1], nscol = k2 - k1;
+    const int nsrow = pi[s + 1] - pi[s];
+    const int* rows = Ls + pi[s];
+    double* Lsx = Lx + px[s];
+    for (int q = 0; q < nsrow; ++q) map[rows[q]] = q;
+    std::fill(Lsx, Lsx + static_cast<std::ptrdiff_t>(nsrow) * nscol, 0.0);
+    for (int j = k1; j < k2; ++j) {
+      double* col = Lsx + static_cast<std::ptrdiff_t>(j - k1) * nsrow;
+      for (int p = Ap[j]; p < Ap[j + 1]; ++p) col[map[Ai[p]]] = Ax[p];
+    }
+    int d = head[s];
+    head[s] = -1;
+    while (d >= 0) {
+      const int dnext = next[d];
+      const int ndcol = super[d + 1] - super[d];
+      const int ndrow = pi[d + 1] - pi[d];
+      const int* drows = Ls + pi[d];
+      const int p1 = lpos[d];
+      int p2 = p1;
+      while (p2 < ndrow && drows[p2] < k2) ++p2;
+      const int ndrow1 = p2 - p1, ndrow2 = ndrow - p1;
+      // C = L_d(p1:, :) L_d(p1:p2, :)^T, ndrow2 x ndrow1; only its lower trapezoid is used.
+      const Eigen::Map<const MatrixXdC, 0, Eigen::OuterStride<>> Ld(Lx + px[d] + p1, ndrow2, ndcol,
+                                                                    Eigen::OuterStride<>(ndrow));
+      Block Cm(C.data(), ndrow2, ndrow1);
+      Cm.topRows(ndrow1).triangularView<Eigen::Lower>() =
+          Ld.topRows(ndrow1) * Ld.topRows(ndrow1).transpose();
+      if (ndrow2 > ndrow1) {
+        Cm.bottomRows(ndrow2 - ndrow1).noalias() =
+            Ld.bottomRows(ndrow2 - ndrow1) * Ld.topRows(ndrow1).transpose();
+      }
+      for (int i = 0; i < ndrow2; ++i) rel[i] = map[drows[p1 + i]];
+      for (int j = 0; j < ndrow1; ++j) {
+        double* col = Lsx + static_cast<std::ptrdiff_t>(drows[p1 + j] - k1) * nsrow;
+        const double* c = C.data() + static_cast<std::ptrdiff_t>(j) * ndrow2;
+        for (int i = j; i < ndrow2; ++i) col[rel[i]] -= c[i];
+      }
+      lpos[d] = p2;
+      if (p2 < ndrow) {
+        const int a = col_super[drows[p2]];
+        next[d] = head[a];
+        head[a] = d;
+      }
+      d = dnext;
+    }
+    Eigen::Map<MatrixXdC> Lsn(Lsx, nsrow, nscol);
+    auto LD = Lsn.topRows(nscol);
+    const Eigen::Index info = Eigen::internal::llt_inplace<double, Eigen::Lower>::blocked(LD);
+    if (info >= 0) {
+      F.minor = static_cast<std::size_t>(k1 + info);
+      return k1 + static_cast<long>(info);
+    }
+    if (nsrow > nscol) {
+      auto LR = Lsn.bottomRows(nsrow - nscol);
+      LD.triangularView<Eigen::Lower>().transpose().solveInPlace<Eigen::OnTheRight>(LR);
+      lpos[s] = nscol;
+      const int a = col_super[rows[nscol]];
+      next[s] = head[a];
+      head[a] = s;
+    }
+  }
+  F.minor = F.n;
+  return -1;
+}
 
 ReducedCameraSystem::ReducedCameraSystem() : impl_(std::make_unique<Impl>()) {}
 ReducedCameraSystem::~ReducedCameraSystem() = default;
@@ -59,32 +169,8 @@ void ReducedCameraSystem::set_pattern(std::vector<std::vector<std::uint32_t>> ro
   rows_of_column.clear();
   values_.assign(slot_row_.size(), Matrix6d::Zero());
 
-  // Scalar upper-triangular CSC pattern: column 6k+c holds the 6 rows of every block row i < k,
-  // then rows 6k..6k+c of the diagonal block.
-  const std::size_t n = 6 * n_;
-  std::size_t nnz = 0;
-  for (std::size_t k = 0; k < n_; ++k) {
-    const std::size_t off = col_start_[k + 1] - col_start_[k] - 1;
-    nnz += 36 * off + 21;
-  }
   if (m.A != nullptr) cholmod_free_sparse(&m.A, &m.common);
   if (m.L != nullptr) cholmod_free_factor(&m.L, &m.common);
-  m.A = cholmod_allocate_sparse(n, n, nnz, /*sorted=*/1, /*packed=*/1, /*stype=*/1, CHOLMOD_REAL,
-                                &m.common);
-  if (m.A == nullptr) throw std::runtime_error("bundle: out of memory for the reduced system");
-  auto* Ap = static_cast<int*>(m.A->p);
-  auto* Ai = static_cast<int*>(m.A->i);
-  std::size_t q = 0;
-  for (std::size_t k = 0; k < n_; ++k) {
-    for (int c = 0; c < 6; ++c) {
-      Ap[6 * k + c] = static_cast<int>(q);
-      for (std::size_t t = col_start_[k]; t + 1 < col_start_[k + 1]; ++t) {
-        for (int r = 0; r < 6; ++r) Ai[q++] = static_cast<int>(6 * slot_row_[t] + r);
-      }
-      for (int r = 0; r <= c; ++r) Ai[q++] = static_cast<int>(6 * k + r);
-    }
-  }
-  Ap[n] = static_cast<int>(q);
 
   // Fill-reducing ordering on the block graph (36x smaller than the scalar one), expanded so
   // that each image's 6 columns stay together. AMD always; from 1000 images on, METIS nested
@@ -102,47 +188,183 @@ void ReducedCameraSystem::set_pattern(std::vector<std::vector<std::uint32_t>> ro
   }
   if (n_ >= 1000) {
     // cholmod_metis wants the symmetric pattern with both triangles.
-    cholmod_sparse* upper =
+    cholmod_sparse* block_upper =
         cholmod_allocate_sparse(n_, n_, slot_row_.size(), 1, 1, 1, CHOLMOD_PATTERN, &m.common);
-    if (upper != nullptr) {
-      std::copy(bp.begin(), bp.end(), static_cast<int*>(upper->p));
-      std::copy(bi.begin(), bi.end(), static_cast<int*>(upper->i));
+    if (block_upper != nullptr) {
+      std::copy(bp.begin(), bp.end(), static_cast<int*>(block_upper->p));
+      std::copy(bi.begin(), bi.end(), static_cast<int*>(block_upper->i));
       std::vector<int> metis_perm(n_);
-      if (cholmod_metis(upper, nullptr, 0, 1, metis_perm.data(), &m.common) &&
+      if (cholmod_metis(block_upper, nullptr, 0, 1, metis_perm.data(), &m.common) &&
           m.common.status == CHOLMOD_OK) {
         candidates.push_back(std::move(metis_perm));
       }
-      cholmod_free_sparse(&upper, &m.common);
+      // The candidates are compared on the block graph: the scalar factor is the block one
+      // with every block expanded to a dense 6x6, so block column j with cb blocks (the
+      // diagonal included) gives the 6 scalar columns of 6 cb - c entries, c = 0..5. The flops
+      // of the supernodal factorisation are taken as the sum over columns of (column count)^2.
+      if (candidates.size() > 1) {
+        m.common.nmethods = 1;
+        m.common.method[0].ordering = CHOLMOD_GIVEN;
+        m.common.postorder = 1;
+        m.common.supernodal = CHOLMOD_SIMPLICIAL;
+        std::size_t best = 0;
+        double best_flops = std::numeric_limits<double>::infinity();
+        for (std::size_t cand = 0; cand < candidates.size(); ++cand) {
+          cholmod_factor* Lb =
+              cholmod_analyze_p(block_upper, candidates[cand].data(), nullptr, 0, &m.common);
+          if (Lb == nullptr) continue;
+          double flops = 0.0;
+          const auto* ColCount = static_cast<const int*>(Lb->ColCount);
+          for (std::size_t j = 0; j < n_; ++j) {
+            for (int c = 0; c < 6; ++c) {
+              const double count = 6.0 * ColCount[j] - c;
+              flops += count * count;
+            }
+          }
+          cholmod_free_factor(&Lb, &m.common);
+          if (flops < best_flops) {
+            best_flops = flops;
+            best = cand;
+          }
+        }
+        m.common.supernodal = CHOLMOD_SUPERNODAL;
+        if (best != 0) std::swap(candidates[0], candidates[best]);
+        candidates.resize(1);
+      }
+      cholmod_free_sparse(&block_upper, &m.common);
     }
   }
   if (candidates.empty()) throw std::runtime_error("bundle: no fill-reducing ordering");
+
+  // Scalar upper-triangular CSC pattern of S, for the symbolic analysis only: column 6k+c holds
+  // the 6 rows of every block row i < k, then rows 6k..6k+c of the diagonal block.
+  const std::size_t n = 6 * n_;
+  std::size_t nnz = 0;
+  for (std::size_t k = 0; k < n_; ++k) {
+    const std::size_t off = col_start_[k + 1] - col_start_[k] - 1;
+    nnz += 36 * off + 21;
+  }
+  cholmod_sparse* upper = cholmod_allocate_sparse(n, n, nnz, /*sorted=*/1, /*packed=*/1,
+                                                  /*stype=*/1, CHOLMOD_PATTERN, &m.common);
+  if (upper == nullptr) throw std::runtime_error("bundle: out of memory for the reduced system");
+  {
+    auto* Up = static_cast<int*>(upper->p);
+    auto* Ui = static_cast<int*>(upper->i);
+    std::size_t q = 0;
+    for (std::size_t k = 0; k < n_; ++k) {
+      for (int c = 0; c < 6; ++c) {
+        Up[6 * k + c] = static_cast<int>(q);
+        for (std::size_t t = col_start_[k]; t + 1 < col_start_[k + 1]; ++t) {
+          for (int r = 0; r < 6; ++r) Ui[q++] = static_cast<int>(6 * slot_row_[t] + r);
+        }
+        for (int r = 0; r <= c; ++r) Ui[q++] = static_cast<int>(6 * k + r);
+      }
+    }
+    Up[n] = static_cast<int>(q);
+  }
   m.common.nmethods = 1;
   m.common.method[0].ordering = CHOLMOD_GIVEN;
   m.common.postorder = 1;
-  double best_flops = std::numeric_limits<double>::infinity();
   std::vector<int> perm(n);
-  for (const std::vector<int>& block_perm : candidates) {
-    for (std::size_t k = 0; k < n_; ++k) {
-      for (int c = 0; c < 6; ++c) perm[6 * k + c] = 6 * block_perm[k] + c;
-    }
-    cholmod_factor* L = cholmod_analyze_p(m.A, perm.data(), nullptr, 0, &m.common);
-    if (L == nullptr) continue;
-    // Flops of the supernodal factorisation: sum over columns of (column count)^2.
+  for (std::size_t k = 0; k < n_; ++k) {
+    for (int c = 0; c < 6; ++c) perm[6 * k + c] = 6 * candidates[0][k] + c;
+  }
+  m.L = cholmod_analyze_p(upper, perm.data(), nullptr, 0, &m.common);
+  cholmod_free_sparse(&upper, &m.common);
+  if (m.L == nullptr) throw std::runtime_error("bundle: symbolic factorisation failed");
+  {
     double flops = 0.0;
-    const auto* ColCount = static_cast<const int*>(L->ColCount);
+    const auto* ColCount = static_cast<const int*>(m.L->ColCount);
     for (std::size_t j = 0; j < n; ++j) flops += static_cast<double>(ColCount[j]) * ColCount[j];
-    if (flops < best_flops) {
-      best_flops = flops;
-      if (m.L != nullptr) cholmod_free_factor(&m.L, &m.common);
-      m.L = L;
-      m.flops = flops;
-    } else {
-      cholmod_free_factor(&L, &m.common);
+    m.flops = flops;
+  }
+
+  // A = tril(P S P^T) with the chosen ordering. With the 6 columns of a block kept together
+  // (L->Perm[6p + c] = 6 block(p) + c, postordering included), block (i, k) of S lands in block
+  // column min(pos(i), pos(k)) of A, transposed when pos(i) < pos(k). Block column b: each of its
+  // 6 columns holds first the rows of the diagonal block on and below the diagonal, then the 6
+  // rows of every off-diagonal block, in increasing block row -- sorted rows.
+  const auto* Perm = static_cast<const int*>(m.L->Perm);
+  std::vector<int> pos(n_);
+  for (std::size_t p = 0; p < n_; ++p) {
+    for (int c = 0; c < 6; ++c) {
+      if (Perm[6 * p + c] != Perm[6 * p] + c || Perm[6 * p] % 6 != 0) {
+        throw std::logic_error("bundle: CHOLMOD split a block of the ordering");
+      }
+    }
+    pos[static_cast<std::size_t>(Perm[6 * p] / 6)] = static_cast<int>(p);
+  }
+  const std::size_t slots = slot_row_.size();
+  m.slot_col.assign(slots, 0);
+  m.slot_off.assign(slots, 0);
+  m.slot_transposed.assign(slots, 0);
+  // Off-diagonal blocks per block column of A, as (block row, slot), sorted.
+  std::vector<std::size_t> count(n_ + 1, 0);
+  for (std::size_t k = 0; k < n_; ++k) {
+    for (std::size_t t = col_start_[k]; t + 1 < col_start_[k + 1]; ++t) {
+      const int pi_ = pos[slot_row_[t]], pk = pos[k];
+      ++count[static_cast<std::size_t>(std::min(pi_, pk)) + 1];
     }
   }
-  if (m.L == nullptr) throw std::runtime_error("bundle: symbolic factorisation failed");
+  for (std::size_t b = 0; b < n_; ++b) count[b + 1] += count[b];
+  std::vector<std::pair<int, std::size_t>> entries(count[n_]);
+  {
+    std::vector<std::size_t> fill(count.begin(), count.end() - 1);
+    for (std::size_t k = 0; k < n_; ++k) {
+      for (std::size_t t = col_start_[k]; t + 1 < col_start_[k + 1]; ++t) {
+        const int pi_ = pos[slot_row_[t]], pk = pos[k];
+        const auto col = static_cast<std::size_t>(std::min(pi_, pk));
+        entries[fill[col]++] = {std::max(pi_, pk), t};
+        m.slot_col[t] = static_cast<int>(col);
+        m.slot_transposed[t] = pi_ < pk ? 1 : 0;
+      }
+      m.slot_col[col_start_[k + 1] - 1] = pos[k];
+    }
+  }
+  m.A = cholmod_allocate_sparse(n, n, nnz, /*sorted=*/1, /*packed=*/1, /*stype=*/-1, CHOLMOD_REAL,
+                                &m.common);
+  if (m.A == nullptr) throw std::runtime_error("bundle: out of memory for the reduced system");
+  auto* Ap = static_cast<int*>(m.A->p);
+  auto* Ai = static_cast<int*>(m.A->i);
+  std::size_t q = 0;
+  for (std::size_t b = 0; b < n_; ++b) {
+    const auto first = entries.begin() + static_cast<std::ptrdiff_t>(count[b]);
+    const auto last = entries.begin() + static_cast<std::ptrdiff_t>(count[b + 1]);
+    std::sort(first, last);
+    int off = 0;
+    for (auto e = first; e != last; ++e, off += 6) m.slot_off[e->second] = off;
+    for (int c = 0; c < 6; ++c) {
+      Ap[6 * b + c] = static_cast<int>(q);
+      for (int r = c; r < 6; ++r) Ai[q++] = static_cast<int>(6 * b + r);
+      for (auto e = first; e != last; ++e) {
+        for (int r = 0; r < 6; ++r) Ai[q++] = 6 * e->first + r;
+      }
+    }
+  }
+  Ap[n] = static_cast<int>(q);
   m.scale.assign(n, 1.0);
   m.iperm.assign(n, 0);
+
+  // The numeric factorisation writes L's values itself (numeric_factorize): allocate them.
+  if (!cholmod_change_factor(CHOLMOD_REAL, /*to_ll=*/1, /*to_super=*/1, /*to_packed=*/1,
+                             /*to_monotonic=*/1, m.L, &m.common) ||
+      m.L->xtype != CHOLMOD_REAL || m.L->is_super == 0) {
+    throw std::runtime_error("bundle: out of memory for the factor");
+  }
+  m.L->is_ll = 1;
+  const auto nsuper = static_cast<std::size_t>(m.L->nsuper);
+  const auto* super = static_cast<const int*>(m.L->super);
+  m.col_super.assign(n, 0);
+  for (std::size_t sn = 0; sn < nsuper; ++sn) {
+    for (int j = super[sn]; j < super[sn + 1]; ++j)
+      m.col_super[static_cast<std::size_t>(j)] = static_cast<int>(sn);
+  }
+  m.map.assign(n, -1);
+  m.head.assign(nsuper, -1);
+  m.next.assign(nsuper, -1);
+  m.lpos.assign(nsuper, 0);
+  m.rel.assign(static_cast<std::size_t>(m.L->maxesize) + 1, 0);
+  m.C.assign(static_cast<std::size_t>(m.L->maxcsize) + 1, 0.0);
 }
 
 std::size_t ReducedCameraSystem::slot(std::uint32_t i, std::uint32_t k) const {
@@ -169,27 +391,37 @@ long ReducedCameraSystem::factorize(const Eigen::VectorXd* reference_diagonal) {
   auto* Ax = static_cast<double*>(m.A->x);
   const auto* Ap = static_cast<const int*>(m.A->p);
   for (std::size_t k = 0; k < n_; ++k) {
-    const std::size_t first = col_start_[k], last = col_start_[k + 1];
-    for (int c = 0; c < 6; ++c) {
-      const double sc = m.scale[6 * k + c];
-      double* x = Ax + Ap[6 * k + c];
-      for (std::size_t t = first; t + 1 < last; ++t) {
-        const Matrix6d& b = values_[t];
-        const double* sr = &m.scale[6 * slot_row_[t]];
-        for (int r = 0; r < 6; ++r) *x++ = b(r, c) * sr[r] * sc;
+    const std::size_t last = col_start_[k + 1] - 1;
+    const double* sk = &m.scale[6 * k];
+    for (std::size_t t = col_start_[k]; t < last; ++t) {
+      // Entry (r, c) of block (i, k) is S(6i + r, 6k + c), scaled as in D S D.
+      const Matrix6d& b = values_[t];
+      const double* si = &m.scale[6 * slot_row_[t]];
+      const int* col = Ap + 6 * m.slot_col[t];
+      const int off = m.slot_off[t];
+      if (m.slot_transposed[t] == 0) {  // A(6 pos(i) + r, 6 pos(k) + c)
+        for (int c = 0; c < 6; ++c) {
+          double* x = Ax + col[c] + (6 - c) + off;
+          for (int r = 0; r < 6; ++r) x[r] = b(r, c) * si[r] * sk[c];
+        }
+      } else {  // A(6 pos(k) + c, 6 pos(i) + r)
+        for (int r = 0; r < 6; ++r) {
+          double* x = Ax + col[r] + (6 - r) + off;
+          for (int c = 0; c < 6; ++c) x[c] = b(r, c) * si[r] * sk[c];
+        }
       }
-      const Matrix6d& b = values_[last - 1];
-      const double* sr = &m.scale[6 * k];
-      for (int r = 0; r <= c; ++r) *x++ = b(r, c) * sr[r] * sc;
+    }
+    // Diagonal block: its upper triangle (r <= c) holds the values.
+    const Matrix6d& b = values_[last];
+    const int* col = Ap + 6 * m.slot_col[last];
+    for (int r = 0; r < 6; ++r) {
+      double* x = Ax + col[r];
+      for (int c = r; c < 6; ++c) x[c - r] = b(r, c) * sk[r] * sk[c];
     }
   }
-  cholmod_factorize(m.A, m.L, &m.common);
   const int* Perm = static_cast<const int*>(m.L->Perm);
-  if (m.common.status == CHOLMOD_NOT_POSDEF || m.L->minor < m.L->n) {
-    return Perm[m.L->minor] / 6;
-  }
-  if (m.common.status < CHOLMOD_OK)
-    throw std::runtime_error("bundle: CHOLMOD factorisation failed");
+  const long minor = m.numeric_factorize();
+  if (minor >= 0) return Perm[minor] / 6;
   min_relative_pivot_ = std::numeric_limits<double>::infinity();
   // Vanishing pivots: L_jj^2 is the part of variable j's (unit) diagonal not explained by the
   // variables before it.
@@ -246,12 +478,19 @@ void ReducedCameraSystem::compute_selected_inverse() {
   const auto* px = static_cast<const int*>(L.px);
   const auto* Ls = static_cast<const int*>(L.s);
   const auto* Lx = static_cast<const double*>(L.x);
-  m.Z.assign(L.xsize, 0.0);
-  m.col_super.assign(L.n, 0);
+  // Every entry of Z is written below (each supernode's Z_DD and Z_RD).
+  m.Z.resize(L.xsize);
+  std::vector<int>& map = m.rel;  // size maxesize + 1 >= any supernode's nr
+  // Workspace for Z_RR, Y and Z_RD, allocated once (large supernodes' temporaries were each a
+  // fresh mmap and its page faults).
+  const auto max_nr = static_cast<std::size_t>(L.maxesize);
+  std::size_t max_nc = 0;
   for (int s = 0; s < nsuper; ++s) {
-    for (int j = super[s]; j < super[s + 1]; ++j) m.col_super[j] = s;
+    max_nc = std::max(max_nc, static_cast<std::size_t>(super[s + 1] - super[s]));
   }
-  std::vector<int> map(L.n, -1);
+  m.work_zrr.resize(max_nr * max_nr);
+  m.work_y.resize(max_nr * max_nc);
+  m.work_zrd.resize(max_nr * max_nc);
   using MatrixXdC = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
   for (int s = nsuper - 1; s >= 0; --s) {
     const int nc = super[s + 1] - super[s];
@@ -268,10 +507,13 @@ void ReducedCameraSystem::compute_selected_inverse() {
     const MatrixXdC Linv = LD.triangularView<Eigen::Lower>().solve(MatrixXdC::Identity(nc, nc));
     MatrixXdC ZDD = Linv.transpose() * Linv;
     if (nr > 0) {
-      MatrixXdC Y = Lsn.bottomRows(nr);
+      Eigen::Map<MatrixXdC> Y(m.work_y.data(), nr, nc);
+      Y = Lsn.bottomRows(nr);
       LD.triangularView<Eigen::Lower>().solveInPlace<Eigen::OnTheRight>(Y);
-      // Gather Z_RR (symmetric) from the supernodes holding R's columns.
-      MatrixXdC ZRR(nr, nr);
+      // Gather the lower triangle of Z_RR (symmetric) from the supernodes holding R's columns:
+      // the rows R[b..] are rows of the supernode sp holding column R[b] (and sorted, like sp's
+      // rows), so their positions there are found once for all of R's columns in sp.
+      Eigen::Map<MatrixXdC> ZRR(m.work_zrr.data(), nr, nr);
       const int* R = rows + nc;
       int b = 0;
       while (b < nr) {
@@ -279,22 +521,23 @@ void ReducedCameraSystem::compute_selected_inverse() {
         const int k1 = super[sp], k2 = super[sp + 1];
         const int nsrow_p = pi[sp + 1] - pi[sp];
         const int* rows_p = Ls + pi[sp];
-        for (int q = 0; q < nsrow_p; ++q) map[rows_p[q]] = q;
+        int q = R[b] - k1;
+        for (int a = b; a < nr; ++a) {
+          q = static_cast<int>(std::lower_bound(rows_p + q, rows_p + nsrow_p, R[a]) - rows_p);
+          map[a] = q;
+        }
         const double* Zp = m.Z.data() + px[sp];
         int e = b;
         while (e < nr && R[e] < k2) {
           const double* zcol = Zp + static_cast<std::ptrdiff_t>(R[e] - k1) * nsrow_p;
-          for (int a = e; a < nr; ++a) {
-            const double v = zcol[map[R[a]]];
-            ZRR(a, e) = v;
-            ZRR(e, a) = v;
-          }
+          for (int a = e; a < nr; ++a) ZRR(a, e) = zcol[map[a]];
           ++e;
         }
-        for (int q = 0; q < nsrow_p; ++q) map[rows_p[q]] = -1;
         b = e;
       }
-      MatrixXdC ZRD = -(ZRR * Y);
+      Eigen::Map<MatrixXdC> ZRD(m.work_zrd.data(), nr, nc);
+      ZRD.setZero();
+      ZRD.noalias() -= ZRR.selfadjointView<Eigen::Lower>() * Y;
       ZDD.noalias() -= Y.transpose() * ZRD;
       Zs.bottomRows(nr) = ZRD;
     }

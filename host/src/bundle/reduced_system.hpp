@@ -4,8 +4,10 @@
 //
 // Storage: S is block-sparse with 6x6 blocks; block column k holds the sorted block rows i <= k
 // (the upper triangle, diagonal last) -- the "slots". The caller fills the slots, then
-// factorize() scales S to unit diagonal, copies it into CHOLMOD's upper-triangular CSC matrix and
-// factorises it with a fill-reducing ordering computed once (AMD on the block graph).
+// factorize() scales S to unit diagonal, copies it into the lower triangle of the permuted matrix
+// (CSC, places computed once) and factorises it with a left-looking supernodal Cholesky on
+// CHOLMOD's symbolic factor, with a fill-reducing ordering computed once (AMD on the block graph,
+// and METIS from 1000 blocks on).
 #pragma once
 
 #include <Eigen/Core>
