@@ -59,6 +59,20 @@ double worst_checkpoint_error(const hp::Project& p, const hc::MountEstimate& est
   return worst;
 }
 
+// The evaluation applies the estimate's further parameters (`what`): noise-free, every check
+// point within `applied_m` with them, and off by more than `without_m` with the mount alone.
+void expect_evaluation_applies(const hp::Project& p, const hc::MountEstimate& estimate,
+                               const char* what, double applied_m, double without_m) {
+  const double worst = worst_checkpoint_error(p, estimate);
+  hc::MountEstimate mount_only = estimate;
+  mount_only.parameters.clear();
+  const double worst_plain = worst_checkpoint_error(p, mount_only);
+  std::printf("check points: worst error %.2e m with the %s applied, %.3f m without\n", worst, what,
+              worst_plain);
+  EXPECT_LT(worst, applied_m) << what;
+  EXPECT_GT(worst_plain, without_m) << what;
+}
+
 core::CameraMount perturbed(core::CameraMount m) {
   m.boresight.omega_rad += core::mgon_to_rad(20.0);
   m.boresight.phi_rad -= core::mgon_to_rad(15.0);
@@ -247,14 +261,7 @@ TEST(OneStep, SyncOffset) {
   EXPECT_LT(d.cwiseAbs().maxCoeff(), 1e-4);
   // The evaluation applies the offset: the check points land on their coordinates (noise-free;
   // 1 mm), where the navigation taken as it is leaves the 35 cm along track.
-  const double worst = worst_checkpoint_error(p, r.estimate);
-  hc::MountEstimate no_offset = r.estimate;
-  no_offset.parameters.clear();
-  const double worst_plain = worst_checkpoint_error(p, no_offset);
-  std::printf("check points: worst error %.2e m with the offset applied, %.3f m without\n", worst,
-              worst_plain);
-  EXPECT_LT(worst, 1e-3);
-  EXPECT_GT(worst_plain, 0.1);
+  expect_evaluation_applies(p, r.estimate, "sync offset", 1e-3, 0.1);
 
   // Without the offset in the model the 5 ms (35 cm along track) goes into the lever's x.
   hc::OneStepOptions plain;
@@ -349,14 +356,7 @@ TEST(OneStep, SelfCalibration) {
   // The evaluation intersects with the self-calibrated camera, not camera.json's: noise-free,
   // the check points land on their coordinates (1 mm); with camera.json's 20 um focal error the
   // heights are off by ~H * 20 um / 300 mm = 16 cm.
-  const double worst = worst_checkpoint_error(p, r.estimate);
-  hc::MountEstimate camera_json = r.estimate;
-  camera_json.parameters.clear();
-  const double worst_plain = worst_checkpoint_error(p, camera_json);
-  std::printf("check points: worst error %.2e m self-calibrated, %.3f m with camera.json\n", worst,
-              worst_plain);
-  EXPECT_LT(worst, 1e-3);
-  EXPECT_GT(worst_plain, 0.05);
+  expect_evaluation_applies(p, r.estimate, "self-calibrated interior", 1e-3, 0.05);
 
   hc::OneStepOptions free = o;
   free.lever_prior_b_m.reset();
