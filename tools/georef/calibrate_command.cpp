@@ -120,6 +120,11 @@ hc::MethodOptions method_options(const CalibrateOptions& o, std::string* method)
         "--sync-offset, --strip-drift, --lever-prior-m and --self-calibrate need --method "
         "one-step or one-step-corr");
   }
+  if (o.no_eo_sigmas && (*method == "two-step" || *method == "two-step-full")) {
+    throw hp::ProjectError(
+        "--no-eo-sigmas: the two-step weights by the AT's EO covariances; use it with "
+        "one-step, one-step-corr or two-step-corr");
+  }
   if (!o.lever_prior_m.empty()) {
     if (o.lever_prior_m.size() != 3) {
       throw hp::ProjectError("--lever-prior-m: expected X,Y,Z in metres (body frame)");
@@ -291,7 +296,8 @@ void add_calibrate_command(CLI::App& app) {
                   "focal,x0,y0,k1,k2,k3,p1,p2); reported in calibration.json's parameters with "
                   "the focal / lever-z correlation");
   cmd->add_flag("--no-eo-sigmas", o->no_eo_sigmas,
-                "one-step methods: no per-image EO covariances (eo.csv without sigmas); the "
+                "one-step methods and two-step-corr: no per-image EO covariances of the final "
+                "adjustment (eo.csv without sigmas); the "
                 "calibration's covariance then comes from a few solves with the factor instead "
                 "of the selected inversion of the whole system (faster on large blocks)");
   cmd->add_flag("--force", o->force, "replace a non-empty --out folder");

@@ -75,6 +75,8 @@ for k in ("boresight_opk_deg", "boresight_sigma_mgon", "lever_arm_m", "lever_arm
     for x, y in zip(a[k], b[k]):
         assert abs(x - y) <= 1e-6 * max(1.0, abs(x)), (k, x, y)
 PY
+"$G" calibrate "$W/sim" --method two-step --no-eo-sigmas -q --out "$W/x" 2> /dev/null
+[ $? -eq 2 ] && [ ! -e "$W/x" ] || fail "--no-eo-sigmas with two-step: not a usage error"
 "$G" calibrate "$W/sim" --method two-step --sync-offset -q --out "$W/x" 2> "$W/usage2.err"
 [ $? -eq 2 ] && [ "$(wc -l < "$W/usage2.err")" -eq 1 ] && [ ! -e "$W/x" ] || fail "--sync-offset with two-step: not a usage error"
 "$G" calibrate "$W/sim" --method bogus -q --out "$W/x" 2> /dev/null; [ $? -eq 2 ] || fail "bad --method: exit"
