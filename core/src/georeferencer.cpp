@@ -109,6 +109,16 @@ void Georeferencer::pop_front() {
 
 NavPushResult Georeferencer::push_nav(const NavSample& sample) {
   GEOREF_EXPECTS(configured_);
+  if (history_.jumps_back(sample.t_gps)) {
+    // The receiver's time jumps back and the history will start over: the waiting events are
+    // stamped on the time line it leaves, which the new samples would bracket at the wrong place.
+    // They are resolved now, forced, with the samples of their own time line.
+    while (pending_count_ > 0) {
+      const PendingEvent event = pending_at(0);
+      pop_front();
+      resolve(event, eo_flag::kForced);
+    }
+  }
   const NavPushResult result = history_.push(sample);
   if (result == NavPushResult::kAccepted) emit_bracketed();
   return result;

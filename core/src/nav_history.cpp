@@ -164,8 +164,13 @@ NavPushResult NavHistory::push(const NavSample& sample) {
     return NavPushResult::kRejectedInvalid;
   }
   if (size_ > 0 && sample.t_gps <= newest_time()) {
-    ++counters_.rejected_out_of_order;
-    return NavPushResult::kRejectedOutOfOrder;
+    if (!jumps_back(sample.t_gps)) {
+      ++counters_.rejected_out_of_order;
+      return NavPushResult::kRejectedOutOfOrder;
+    }
+    // The receiver's time jumped back: start over on its new time line (see Counters).
+    ++counters_.time_jumps_back;
+    clear();
   }
   const Geodetic& p = sample.position;
   const Eigen::Matrix3d R_G_n_here = R_G_n(p.lat_rad, p.lon_rad);

@@ -40,7 +40,12 @@ core::ConfigCheck Pipeline::configure(const PipelineConfig& config, core::EoSink
       config.max_nav_latency_ns >= 500 * core::kNsPerMillisecond) {
     return core::ConfigCheck::invalid("receiver.max_latency", "within (0, 500) ms");
   }
-  if (const auto c = assembler_.configure(config.assembler); !c.ok()) return c;
+  // A jump of the receiver's time back is one where the history starts over (NavHistory).
+  core::decode::NavAssemblerConfig assembler = config.assembler;
+  if (config.georeferencer.interpolation.max_gap_ns > 0) {  // else the georeferencer refuses it
+    assembler.time_jump_back_ns = config.georeferencer.interpolation.max_gap_ns;
+  }
+  if (const auto c = assembler_.configure(assembler); !c.ok()) return c;
   georef_ = std::make_unique<core::Georeferencer>();
   if (const auto c = georef_->configure(config.georeferencer, sink); !c.ok()) return c;
   decoders_ = std::make_unique<core::decode::DecoderSet>(config.protocol);

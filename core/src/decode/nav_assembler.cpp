@@ -21,6 +21,9 @@ ConfigCheck NavAssembler::configure(const NavAssemblerConfig& config) {
   if (config.sigma_max_age_ns < 0 || config.sigma_max_age_ns > 60 * kNsPerSecond) {
     return ConfigCheck::invalid("navigation.sigma_max_age", "within [0, 60] s");
   }
+  if (config.time_jump_back_ns <= 0) {
+    return ConfigCheck::invalid("navigation.time_jump_back", "> 0");
+  }
   config_ = config;
   pending_ = false;
   have_sigmas_ = false;
@@ -84,7 +87,8 @@ void NavAssembler::on_record(const NavRecord& record, NavSampleSink& sink) {
   }
   if ((record.fields & kSolutionFields & ~nav_field::kStatus) == 0 &&
       (record.fields & kSigmaFields) != 0) {
-    if (!have_sigmas_ || record.t_gps >= sigmas_.t_gps) {
+    if (!have_sigmas_ || record.t_gps >= sigmas_.t_gps ||
+        sigmas_.t_gps - record.t_gps > config_.time_jump_back_ns) {
       if (!have_sigmas_) sigmas_ = NavRecord{};
       sigmas_.t_gps = record.t_gps;
       merge(sigmas_, record);
@@ -94,10 +98,17 @@ void NavAssembler::on_record(const NavRecord& record, NavSampleSink& sink) {
   }
   if (pending_) {
     if (record.t_gps < current_.t_gps) {
-      ++counters_.out_of_order;
-      return;
+      if (current_.t_gps - record.t_gps <= config_.time_jump_back_ns) {
+        ++counters_.out_of_order;
+        return;
+      }
+      // The receiver's time jumped back: follow it (the sigmas of the old time line go too).
+      ++counters_.time_jumps_back;
+      have_sigmas_ = false;
+      emit(sink);
+    } else if (record.t_gps > current_.t_gps) {
+      emit(sink);
     }
-    if (record.t_gps > current_.t_gps) emit(sink);
   }
   if (!pending_) {
     current_ = record;

@@ -85,7 +85,10 @@ class Georeferencer {
   /// outlive this object and is called for every record.
   ConfigCheck configure(const GeoreferencerConfig& config, EoSink& sink);
 
-  /// A navigation solution (time-ordered); emits every waiting event it brackets.
+  /// A navigation solution (time-ordered); emits every waiting event it brackets. A solution more
+  /// than max_gap_ns older than the newest is a jump of the receiver's time back: the waiting
+  /// events are resolved first (`forced`, with what the history has) and the history starts over
+  /// (NavHistory::Counters::time_jumps_back).
   NavPushResult push_nav(const NavSample& sample);
   /// A PPS edge at host time t_mono_ns, known to mark GPS second `gps_second`.
   PpsResult push_pps(std::int64_t t_mono_ns, GpsTime gps_second);

@@ -82,6 +82,10 @@ class NavHistory {
     std::uint64_t rejected_out_of_order = 0;
     std::uint64_t rejected_invalid = 0;
     std::uint64_t evicted = 0;  ///< oldest samples overwritten by newer ones
+    /// Samples more than max_gap_ns older than the newest: the receiver's time jumped back. The
+    /// history was cleared (its samples belong to a time line the receiver left) and the sample
+    /// accepted, so that no event is interpolated in samples of the abandoned time line.
+    std::uint64_t time_jumps_back = 0;
   };
 
   NavHistory() = default;
@@ -95,6 +99,11 @@ class NavHistory {
 
   [[nodiscard]] std::size_t size() const { return size_; }
   [[nodiscard]] bool empty() const { return size_ == 0; }
+  /// Whether a sample of time `t` is a jump of the receiver's time back (push() then clears the
+  /// history, Counters::time_jumps_back): more than max_gap_ns older than the newest sample.
+  [[nodiscard]] bool jumps_back(GpsTime t) const {
+    return size_ > 0 && newest_time() - t > limits_.max_gap_ns;
+  }
   [[nodiscard]] GpsTime oldest_time() const;
   [[nodiscard]] GpsTime newest_time() const;
   [[nodiscard]] const Counters& counters() const { return counters_; }

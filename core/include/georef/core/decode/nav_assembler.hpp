@@ -29,6 +29,11 @@ struct NavAssemblerConfig {
       nav_field::kPosition | nav_field::kVelocity | nav_field::kAttitude;
   /// How long a sigma-only record stays attached to later samples, ns, in [0, 60 s].
   DurationNs sigma_max_age_ns = 2 * kNsPerSecond;
+  /// A record more than this older than the one being merged is a jump back of the receiver's
+  /// time, not a late record: the merged solution is emitted and the new time line followed
+  /// (the history then starts over, NavHistory::Counters::time_jumps_back), ns, > 0. Default:
+  /// the history's default max_gap_ns.
+  DurationNs time_jump_back_ns = 50 * kNsPerMillisecond;
 };
 
 class NavAssembler {
@@ -36,9 +41,10 @@ class NavAssembler {
   struct Counters {
     std::uint64_t records = 0;
     std::uint64_t samples = 0;
-    std::uint64_t incomplete = 0;     ///< merged solutions missing a required field: dropped
-    std::uint64_t out_of_order = 0;   ///< records older than the one being merged: dropped
-    std::uint64_t without_time = 0;   ///< records with time_valid false: dropped
+    std::uint64_t incomplete = 0;       ///< merged solutions missing a required field: dropped
+    std::uint64_t out_of_order = 0;     ///< records older than the one being merged: dropped
+    std::uint64_t without_time = 0;     ///< records with time_valid false: dropped
+    std::uint64_t time_jumps_back = 0;  ///< records older by more than time_jump_back_ns
   };
 
   ConfigCheck configure(const NavAssemblerConfig& config);
