@@ -11,7 +11,9 @@ presets=("$@")
 jobs=$(nproc)
 for preset in "${presets[@]}"; do
   echo "== ${preset}: configure, build, test"
-  # Under ASan the daemon is slower: 12 power cuts instead of 100 (the debug pass runs 100).
+  # Under ASan the daemon is slower: 12 power cuts instead of 100 (the debug pass runs 100), and
+  # the sanitize test preset leaves out GeorefdBatching (two 24 s real-time flights; the other
+  # daemon tests run with batched reads, the default, under ASan).
   if [ "${preset}" = sanitize ]; then export GEOREF_POWER_CUTS=${GEOREF_POWER_CUTS:-12}; fi
   cmake --preset "${preset}" >/dev/null
   cmake --build --preset "${preset}" -j "${jobs}"
