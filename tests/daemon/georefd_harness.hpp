@@ -10,6 +10,8 @@
 
 #include <cctype>
 #include <cmath>
+#include <cstdint>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -68,6 +70,13 @@ struct Table {
     return std::stod(at(row, name));
   }
 };
+
+/// CLOCK_MONOTONIC in ns (the daemon's host time base).
+inline std::int64_t mono_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
 
 inline std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

@@ -21,12 +21,6 @@
 namespace georef::test {
 namespace {
 
-std::int64_t mono_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
 struct BatchRun {
   std::string daemon_log;
   std::vector<std::string> lines;      // the EO log's data lines (header dropped)

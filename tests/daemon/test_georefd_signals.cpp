@@ -33,12 +33,6 @@
 namespace georef::test {
 namespace {
 
-std::int64_t mono_ns() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
 std::size_t lines_in(const std::string& path) {
   const std::string text = slurp(path);
   return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
