@@ -137,6 +137,15 @@ void ClockModel::reset() {
   counters_ = Counters{};
 }
 
+void ClockModel::forget_pairs() {
+  GEOREF_EXPECTS(configured_);
+  head_ = 0;
+  count_ = 0;
+  fit_ = Fit{};
+  candidate_count_ = 0;
+  ++counters_.relabels;
+}
+
 const ClockModel::Pair& ClockModel::at(std::size_t i) const {
   return window_[(head_ + i) % window_.size()];
 }

@@ -113,11 +113,7 @@ NavPushResult Georeferencer::push_nav(const NavSample& sample) {
     // The receiver's time jumps back and the history will start over: the waiting events are
     // stamped on the time line it leaves, which the new samples would bracket at the wrong place.
     // They are resolved now, forced, with the samples of their own time line.
-    while (pending_count_ > 0) {
-      const PendingEvent event = pending_at(0);
-      pop_front();
-      resolve(event, eo_flag::kForced);
-    }
+    resolve_all_forced();
   }
   const NavPushResult result = history_.push(sample);
   if (result == NavPushResult::kAccepted) emit_bracketed();
@@ -205,8 +201,18 @@ void Georeferencer::advance_to(GpsTime now) {
   }
 }
 
+void Georeferencer::on_receiver_time_jump() {
+  GEOREF_EXPECTS(configured_);
+  resolve_all_forced();
+  clock_.forget_pairs();
+}
+
 void Georeferencer::flush() {
   GEOREF_EXPECTS(configured_);
+  resolve_all_forced();
+}
+
+void Georeferencer::resolve_all_forced() {
   while (pending_count_ > 0) {
     const PendingEvent event = pending_at(0);
     pop_front();

@@ -372,10 +372,11 @@ struct Daemon::State final : core::EoSink {
         out, capacity,
         "up %.1f s; port %s, %" PRIu64 " bytes, %" PRIu64 " frames, %" PRIu64
         " checksum failures, %" PRIu64 " bytes skipped, %" PRIu64 " reopens; nav %s, %" PRIu64
-        " samples (%" PRIu64 " rejected, %" PRIu64 " time jumps back); clock %s (%" PRIu64
-        " PPS, %" PRIu64 " unpaired); events %" PRIu64 " (camera edges %" PRIu64 ", marks %" PRIu64
-        "); EO %" PRIu64 " (%" PRIu64 " no pose, %" PRIu64 " flagged); drops: queue %" PRIu64
-        ", eo-log %" PRIu64 ", recorder %" PRIu64 ", feed %" PRIu64
+        " samples (%" PRIu64 " rejected, %" PRIu64 " time jumps back, %" PRIu64
+        " forward); clock %s (%" PRIu64 " PPS, %" PRIu64 " unpaired); events %" PRIu64
+        " (camera edges %" PRIu64 ", marks %" PRIu64 "); EO %" PRIu64 " (%" PRIu64
+        " no pose, %" PRIu64 " flagged); drops: queue %" PRIu64 ", eo-log %" PRIu64
+        ", recorder %" PRIu64 ", feed %" PRIu64
         "; recorder %s%s; cpu %.3f s "
         "(%.4f %% of a core; process user %.3f s, system %.3f s); latency p50 %.0f us p99 %.0f us "
         "(%" PRIu64
@@ -385,14 +386,15 @@ struct Daemon::State final : core::EoSink {
         " edge drains, %" PRIu64 " prompt windows",
         up_s, port_state, pc.bytes, frames, crc, skipped,
         receiver ? receiver->counters().reopens : 0, core::to_string(pc.last_nav_status),
-        pc.nav_samples, pc.nav_rejected, g.history().counters().time_jumps_back,
-        core::to_string(clock.status), pc.pps_edges, pc.pps_unpaired, g.counters().events,
-        pc.camera_edges, pc.marks, eo_records, eo_no_pose, eo_flagged, g.counters().queue_overflows,
-        eo_log.counters().write_errors, rc ? rc->records_dropped : 0, feed.counters().dropped_slow,
-        recording ? "on" : "off", rc && rc->disk_full ? " (DISK FULL)" : "", cpu_s,
-        up_s > 0 ? 100.0 * cpu_s / up_s : 0.0, user_s, system_s, latency.quantile_us(0.5),
-        latency.quantile_us(0.99), latency.total(), feed.clients(), allocations,
-        receiver ? receiver->counters().reads : 0, receiver ? receiver->counters().empty_reads : 0,
+        pc.nav_samples, pc.nav_rejected, pc.receiver_time_jumps_back,
+        pc.receiver_time_jumps_forward, core::to_string(clock.status), pc.pps_edges,
+        pc.pps_unpaired, g.counters().events, pc.camera_edges, pc.marks, eo_records, eo_no_pose,
+        eo_flagged, g.counters().queue_overflows, eo_log.counters().write_errors,
+        rc ? rc->records_dropped : 0, feed.counters().dropped_slow, recording ? "on" : "off",
+        rc && rc->disk_full ? " (DISK FULL)" : "", cpu_s, up_s > 0 ? 100.0 * cpu_s / up_s : 0.0,
+        user_s, system_s, latency.quantile_us(0.5), latency.quantile_us(0.99), latency.total(),
+        feed.clients(), allocations, receiver ? receiver->counters().reads : 0,
+        receiver ? receiver->counters().empty_reads : 0,
         1e-6 * static_cast<double>(batching.batch_ns), batching.batch_drains, batching.early_drains,
         batching.edge_drains, batching.prompt_windows);
     if (n < 0) return 0;

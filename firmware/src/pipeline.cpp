@@ -65,12 +65,35 @@ void Pipeline::on_bytes(std::int64_t t_mono_ns, const std::uint8_t* data, std::s
 }
 
 void Pipeline::on_nav_record(const core::decode::NavRecord& record) {
-  if (record.time_valid && (!have_nav_time_ || record.t_gps > last_nav_gps_)) {
+  // A forward jump: the receiver's time moved on by more than the host time since the previous
+  // solution's bytes, beyond what latency can explain. That excess is the previous solution's
+  // latency minus this one's, plus how late a batched read stamped either: below max_nav_latency
+  // + 500 ms (the batch is at most 200 ms). A gap in the stream moves both clocks alike.
+  bool jumped_forward = false;
+  if (config_.arrival_times_known && record.time_valid && have_nav_time_ &&
+      record.t_gps > last_nav_gps_) {
+    const core::DurationNs excess =
+        (record.t_gps - last_nav_gps_) - (current_chunk_mono_ns_ - last_nav_arrival_mono_ns_);
+    jumped_forward = excess > config_.max_nav_latency_ns + 500 * core::kNsPerMillisecond;
+  }
+  // The assembler first: it emits the old time line's last sample, which the waiting events may
+  // still use, and it detects the jumps back (a solution older than its own by max_gap).
+  const std::uint64_t jumps_back = assembler_.counters().time_jumps_back;
+  assembler_.on_record(record, *samples_);
+  const bool jumped_back = assembler_.counters().time_jumps_back != jumps_back;
+  if (jumped_forward || jumped_back) {
+    ++(jumped_back ? counters_.receiver_time_jumps_back : counters_.receiver_time_jumps_forward);
+    // Resolved at once, deterministically: left to the timer, an event waiting across a forward
+    // jump would be forced or bracketed across the gap depending on where a read split the
+    // epoch's messages; across a jump back it would wait for (and get) the wrong samples. And
+    // the clock model's PPS labels are the old time line's.
+    georef_->on_receiver_time_jump();
+  }
+  if (record.time_valid && (!have_nav_time_ || record.t_gps > last_nav_gps_ || jumped_back)) {
     have_nav_time_ = true;
     last_nav_gps_ = record.t_gps;
     last_nav_arrival_mono_ns_ = current_chunk_mono_ns_;
   }
-  assembler_.on_record(record, *samples_);
 }
 
 void Pipeline::on_mark(const core::decode::EventMark& mark) {

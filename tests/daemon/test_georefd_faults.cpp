@@ -279,15 +279,16 @@ TimeJumpInjection rewrite_receiver_time(const std::string& in, const std::string
 
 // The receiver's GPS time jumps forward by 3 s and back by 3 s ten seconds later (receiver marks,
 // so every time in the EO log is the receiver's), each jump 2 ms after a pulse:
-//  - forward, between the mark at 11 s and its mid-exposure: that EO's bracket spans the jump,
-//    flagged `gap` without a pose. After the jump the stream is consistent again, 3 s ahead: the
-//    EO carry the true pose at the receiver's time.
+//  - forward, between the mark at 11 s and its mid-exposure: that mark is resolved at the jump
+//    (`forced`, extrapolated a few ms from the old time line's last sample), whichever read the
+//    jump's messages came in. After the jump the stream is consistent again, 3 s ahead: the EO
+//    carry the true pose at the receiver's time.
 //  - back, between the mark at 21 s (stamped +3 s) and its mid-exposure: the mark waits for a
 //    sample the receiver never sends on its old time line, and the new time line reaches its time
 //    3 s later -- 210 m of flight away. It must be resolved at the jump (`forced`, a pose from its
 //    own time line) and the re-sent span's samples must not be refused: the marks after the jump
 //    back are interpolated in the new samples, never in the old ones (210 m, unflagged).
-// Every exposure still gets one EO record; the status line counts one jump back, no refusals.
+// Every exposure still gets one EO record; the status line counts one jump each way, no refusals.
 TEST(GeorefdFaults, ReceiverTimeJumpsForwardAndBack) {
   DaemonSetup setup;
   setup.dir = fresh_dir("time_jump");
@@ -348,7 +349,7 @@ TEST(GeorefdFaults, ReceiverTimeJumpsForwardAndBack) {
       ++flagged;
     }
     if (at > 10.9 && at < 11.1) {
-      EXPECT_NE(flags.find("gap"), std::string::npos) << "the mark across the forward jump";
+      EXPECT_EQ(flags, "extrapolated|forced") << "the mark across the forward jump";
     } else if (at > 20.9 && at < 21.1) {
       EXPECT_NE(flags.find("forced"), std::string::npos) << "the mark waiting at the jump back";
     } else {
@@ -365,6 +366,7 @@ TEST(GeorefdFaults, ReceiverTimeJumpsForwardAndBack) {
   EXPECT_EQ(status_number(log, "samples"), inj.all_samples) << log;
   EXPECT_EQ(status_number(log, "rejected,"), 0) << log;
   EXPECT_EQ(status_number(log, "time jumps back"), 1) << log;
+  EXPECT_EQ(status_number(log, "forward)"), 1) << log;
   const std::size_t marks_at = log.rfind(", marks ");
   ASSERT_NE(marks_at, std::string::npos);
   EXPECT_EQ(std::stol(log.substr(marks_at + 8)), 15) << log;

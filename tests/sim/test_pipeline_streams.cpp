@@ -191,6 +191,89 @@ TEST_P(PipelineStreams, GivesTheTrueEoAndReplaysBitIdentically) {
   std::remove(path.c_str());
 }
 
+// The receiver's time jumps 3 s forward at 45 s and back at 75 s (StreamPlan::label_shift_ns),
+// with the camera on a host line: its edges reach GPS time only through the clock model, whose PPS
+// seconds are labelled from the receiver's time. At each jump the clock must start over on the
+// new time line -- else, after the jump back, the old labels keep the mapping 3 s ahead and the
+// edges are interpolated in the new samples 3 s (about 210 m) from where they were taken,
+// unflagged. So every EO is either on the receiver's time line at its pulse and right, or
+// flagged; the clock is locked again (and the EO unflagged) 16 PPS after each jump.
+class PipelineTimeJumps : public ::testing::TestWithParam<StreamProtocol> {};
+
+TEST_P(PipelineTimeJumps, HostEdgesFollowTheReceiversTimeLine) {
+  FlightPlan fp;
+  fp.start = core::GpsTime::from_ns(1'400'000'000 * kNsPerSecond);
+  const Flight flight(fp);
+  StreamPlan plan;
+  plan.protocol = GetParam();
+  plan.end_s = 110.0;
+  plan.receiver_marks = false;
+  plan.first_pulse_ns = 20 * kNsPerSecond + 345'679;
+  plan.pulse_interval_ns = 1'300 * kNsPerMillisecond + 7;
+  const core::DurationNs shift_ns = 3 * kNsPerSecond;
+  plan.label_shift_ns = shift_ns;
+  plan.label_shift_begin_s = 45.0;
+  plan.label_shift_end_s = 75.0;
+  const SimulatedStreams streams = simulate_streams(flight, plan);
+  const firmware::PipelineConfig config = config_for(flight, plan);
+  auto pipeline = std::make_unique<firmware::Pipeline>();
+  const RowSink sink = run(streams, config, *pipeline);
+  ASSERT_EQ(sink.records.size(), streams.pulses.size());
+  EXPECT_EQ(pipeline->counters().receiver_time_jumps_forward, 1u);
+  EXPECT_EQ(pipeline->counters().receiver_time_jumps_back, 1u);
+  EXPECT_EQ(pipeline->georeferencer().clock().counters().relabels, 2u);
+  EXPECT_EQ(pipeline->georeferencer().history().counters().time_jumps_back, 1u);
+
+  const Eigen::Matrix3d R_b_c = core::R_from_opk(config.georeferencer.mount.boresight);
+  int unflagged = 0, coarse = 0, must_be_flagged = 0, must_be_clean = 0;
+  for (std::size_t i = 0; i < sink.records.size(); ++i) {
+    const core::EoRecord& eo = sink.records[i];
+    const PulseTruth& pulse = streams.pulses[i];
+    const double at_s = core::to_seconds(pulse.t_pulse - fp.start);
+    SCOPED_TRACE("pulse at " + std::to_string(at_s) + " s, flags " + std::to_string(eo.flags));
+    const bool shifted = at_s >= plan.label_shift_begin_s && at_s < plan.label_shift_end_s;
+    // The clock is locked 16 pairs after the first PPS that follows a jump (~1 s): before that
+    // the EO must be flagged, from 1.5 s after it clean; in between the pulse and the PPS decide.
+    const double since_jump_s = at_s < 45.0 ? 1e9 : at_s < 75.0 ? at_s - 45.0 : at_s - 75.0;
+    if (since_jump_s < 15.5) {
+      EXPECT_NE(eo.flags, 0u);
+      ++must_be_flagged;
+    } else if (since_jump_s > 17.5) {
+      EXPECT_EQ(eo.flags, 0u);
+      ++must_be_clean;
+    }
+    if (eo.flags == 0) ++unflagged;
+    if ((eo.flags & core::eo_flag::kClockCoarse) != 0) ++coarse;
+    if (!eo.has_pose()) {
+      EXPECT_NE(eo.flags, 0u);
+      continue;
+    }
+    const core::GpsTime label = pulse.t_pulse + (shifted ? shift_ns : 0);
+    const TruthState truth = flight.at(pulse.t_mid);
+    const Eigen::Matrix3d R_L_b = flight.frame().R_L_G() * test::truth_R_G_b(truth);
+    const Eigen::Vector3d p_c_L = truth.p_L + R_L_b * config.georeferencer.mount.lever_b;
+    const double dp = (eo.p_c_L - p_c_L).norm();
+    if (eo.flags == 0) {
+      // As in the test above: the locked mapping and the edge's jitter, 2 us.
+      EXPECT_LT(std::fabs(static_cast<double>(eo.t_pulse - label)), 2'000.0);
+      EXPECT_LT(dp, 0.2e-3);
+      EXPECT_LT(core::rad_to_mgon(core::rotation_angle_between(eo.R_L_c, R_L_b * R_b_c)), 0.1);
+    } else {
+      // Flagged (coarse clock: offset from the first pairs, the 25 ppm host drift unknown for
+      // up to 16 s, 0.4 ms): still on the right time line, centimetres, not 210 m.
+      EXPECT_LT(std::fabs(static_cast<double>(eo.t_pulse - label)), 1e6);
+      EXPECT_LT(dp, 0.1);
+    }
+  }
+  EXPECT_GE(must_be_flagged, 20);
+  EXPECT_GE(must_be_clean, 30);
+  EXPECT_GE(unflagged, must_be_clean);
+  EXPECT_GE(coarse, 20) << "after each jump, the clock starts over";
+}
+
+INSTANTIATE_TEST_SUITE_P(Protocols, PipelineTimeJumps,
+                         ::testing::Values(StreamProtocol::kNovatel, StreamProtocol::kApplanix));
+
 INSTANTIATE_TEST_SUITE_P(Protocols, PipelineStreams,
                          ::testing::Values(Case{StreamProtocol::kNovatel, false},
                                            Case{StreamProtocol::kNovatel, true},

@@ -1,6 +1,5 @@
 #include "georef/replay_command.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -205,6 +204,13 @@ int run_replay(const ReplayOptions& o) {
   }
   const bool json_lines = use_recorded && recorded.eo_format == firmware::EoFormat::kJsonLines;
 
+  Capture capture;
+  if (!recording) {
+    capture = read_capture(o.capture, static_cast<std::uint16_t>(o.port));
+    // A plain file has no arrival times; a pcap's are the packets' capture times.
+    config.arrival_times_known = capture.kind != Capture::Kind::kRaw;
+  }
+
   const std::filesystem::path out = o.out;
   const std::filesystem::path tmp = out.string() + ".tmp";
   CsvSink sink;
@@ -231,7 +237,6 @@ int run_replay(const ReplayOptions& o) {
     firmware::replay_recording(reader, *pipeline, lines);
     return finish_replay(o, sink, tmp, out, *pipeline);
   }
-  const Capture capture = read_capture(o.capture, static_cast<std::uint16_t>(o.port));
   std::size_t next_event = 0;
   // A capture has no host times: events from the CSV (GPS time) go in as receiver marks once the
   // navigation has reached them, so that the queue never holds more than a few.

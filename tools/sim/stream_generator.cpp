@@ -95,12 +95,12 @@ class Builder {
     const TruthState truth = flight_.at(t);
     if (plan_.protocol == StreamProtocol::kNovatel) {
       if (plan_.novatel_nav_log == NovatelNavLog::kInspvax) {
-        novatel::LongHeader h = header(t);
+        novatel::LongHeader h = header(label(t));
         novatel::append_inspvax(start(t + plan_.nav_latency_ns, t, novatel::id::kInspvax), h,
                                 inspvax_from_truth(truth, plan_));
       } else {
-        const novatel::Inspva v = inspva_from_truth(truth, t);
-        const novatel::LongHeader h = header(t);
+        const novatel::Inspva v = inspva_from_truth(truth, label(t));
+        const novatel::LongHeader h = header(label(t));
         novatel::append_inspvas(start(t + plan_.nav_latency_ns, t, novatel::id::kInspvas), h.week,
                                 h.ms, v);
       }
@@ -108,7 +108,7 @@ class Builder {
         novatel::InsStdev s;
         s.sigmas = stddevs(plan_.sigmas);
         novatel::append_insstdev(start(t + plan_.nav_latency_ns, t, novatel::id::kInsstdev),
-                                 header(t), s);
+                                 header(label(t)), s);
       }
     } else {
       applanix::append_group1(start(t + plan_.nav_latency_ns, t, 1), time_distance(t),
@@ -132,8 +132,9 @@ class Builder {
     }
   }
 
-  void second(GpsTime t) {
-    const GpsTime ready = t + plan_.time_latency_ns;
+  void second(GpsTime t_true) {
+    const GpsTime ready = t_true + plan_.time_latency_ns;
+    const GpsTime t = label(t_true);
     if (plan_.protocol == StreamProtocol::kNovatel) {
       novatel::TimeLog log;
       log.offset_s = 0.0;
@@ -153,7 +154,7 @@ class Builder {
       log.utc_minute = static_cast<std::uint8_t>(sod / 60 % 60);
       log.utc_ms = static_cast<std::uint32_t>(sod % 60 * 1000 + ms_of_second);
       log.utc_status = 1;
-      novatel::append_time(start(ready, t, novatel::id::kTime), header(t), log);
+      novatel::append_time(start(ready, t_true, novatel::id::kTime), header(t), log);
     } else {
       applanix::Group3 g;
       g.week = week_of(t);
@@ -169,13 +170,13 @@ class Builder {
         c.l2_snr_dbhz = 38.0f;
         g.channels.push_back(c);
       }
-      applanix::append_group3(start(ready, t, 3), time_distance(t), g);
+      applanix::append_group3(start(ready, t_true, 3), time_distance(t_true), g);
     }
   }
 
   void mark(const PulseTruth& pulse) {
-    const GpsTime t = pulse.t_pulse;
-    const GpsTime ready = t + plan_.mark_latency_ns;
+    const GpsTime t = label(pulse.t_pulse);
+    const GpsTime ready = pulse.t_pulse + plan_.mark_latency_ns;
     if (plan_.protocol == StreamProtocol::kNovatel) {
       // "Logs triggered by a mark event have the estimated GPS reference time of the mark event
       // in their header" (to 1 ms); the body has it to 10 ns.
@@ -188,9 +189,10 @@ class Builder {
       m.offset_std_s = 1e-10;
       m.utc_offset_s = -static_cast<double>(plan_.gps_minus_utc_s);
       m.clock_status = 0;  // VALID
-      novatel::append_mark_time(start(ready, t, plan_.novatel_mark_id), h, m);
+      novatel::append_mark_time(start(ready, pulse.t_pulse, plan_.novatel_mark_id), h, m);
     } else {
-      applanix::append_event(start(ready, t, 5), time_distance(t), 1, pulse.number);
+      applanix::append_event(start(ready, pulse.t_pulse, 5), time_distance(pulse.t_pulse), 1,
+                             pulse.number);
     }
   }
 
@@ -212,10 +214,18 @@ class Builder {
     return h;
   }
 
+  // The time the receiver sends for true time `t` (StreamPlan::label_shift_ns).
+  GpsTime label(GpsTime t) const {
+    const double t_s = core::to_seconds(t - flight_.plan().start);
+    const bool shifted = t_s >= plan_.label_shift_begin_s && t_s < plan_.label_shift_end_s;
+    return shifted ? t + plan_.label_shift_ns : t;
+  }
+
+  // Time 1 is the receiver's GPS time; Time 2 (POS time) and the distance count on regardless.
   applanix::TimeDistance time_distance(GpsTime t) const {
     const double t_s = core::to_seconds(t - flight_.plan().start);
     applanix::TimeDistance td;
-    td.time1 = wire_seconds_of_week(t);
+    td.time1 = wire_seconds_of_week(label(t));
     td.time1_type = applanix::kGpsTime;
     td.time2 = t_s + plan_.pos_power_on_s;
     td.time2_type = applanix::kPosTime;

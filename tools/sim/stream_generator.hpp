@@ -100,6 +100,15 @@ struct StreamPlan {
                          static_cast<float>(core::mgon_to_rad(8.0)),
                          static_cast<float>(core::mgon_to_rad(10.0))};
 
+  /// A wrong receiver time (a re-labelled clock): every time the receiver sends -- solution,
+  /// TIME / Group 3, event marks -- is off by label_shift_ns for times of validity in
+  /// [label_shift_begin_s, label_shift_end_s) since FlightPlan::start, so its time jumps forward
+  /// at the begin and back at the end. The truth, the transport and the PPS edges (physical
+  /// seconds) are not shifted; StreamChunk::t_valid stays the true time. 0: none.
+  core::DurationNs label_shift_ns = 0;
+  double label_shift_begin_s = 0.0;
+  double label_shift_end_s = 0.0;
+
   // Transport.
   core::DurationNs nav_latency_ns = 20 * core::kNsPerMillisecond;   ///< validity -> ready
   core::DurationNs time_latency_ns = 5 * core::kNsPerMillisecond;   ///< second -> TIME / Group 3

@@ -107,6 +107,7 @@ class ClockModel {
     std::uint64_t rejected_out_of_order = 0;
     std::uint64_t restarts = 0;
     std::uint64_t drift_clamped = 0;  ///< fits whose drift exceeded max_drift_ppm (clamped)
+    std::uint64_t relabels = 0;       ///< forget_pairs() calls
   };
 
   /// Validates `config` and resets the model (state and counters).
@@ -131,6 +132,11 @@ class ClockModel {
 
   /// Forgets all pairs and counters (keeps the configuration).
   void reset();
+  /// Forgets all pairs but keeps the counters (Counters::relabels): the GPS labels they carry
+  /// belong to a time line the receiver has left (its time jumped), so the next pair starts the
+  /// fit afresh (kCoarse) instead of being rejected against the old line for
+  /// restart_after_rejections seconds -- while edges were mapped onto the old line.
+  void forget_pairs();
 
  private:
   struct Pair {

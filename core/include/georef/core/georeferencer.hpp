@@ -97,6 +97,11 @@ class Georeferencer {
   /// A receiver event mark: the pulse at GPS time t_pulse, from mark input `source`.
   EventResult push_mark(GpsTime t_pulse, EventSource source = EventSource::kMark1);
 
+  /// The receiver's time jumped (forward or back; the caller, which knows the host arrival
+  /// times, detects it): the waiting events are stamped on the time line it left. They are
+  /// resolved now (`forced`, with what the history has), and the clock model forgets its PPS
+  /// pairs, whose GPS labels came from the old time line (ClockModel::forget_pairs).
+  void on_receiver_time_jump();
   /// Resolves events whose mid-exposure time is more than max_wait_ns before `now` (the daemon
   /// calls it from its timer with the clock model's current GPS time).
   void advance_to(GpsTime now);
@@ -124,6 +129,7 @@ class Georeferencer {
   EventResult accept(const PendingEvent& event);
   void resolve(const PendingEvent& event, std::uint32_t extra_flags);
   void emit_bracketed();
+  void resolve_all_forced();  // every waiting event, oldest first, flagged kForced
   void fill_pose(const NavSolutionEcef& nav, EoRecord& record) const;
   PendingEvent& pending_at(std::size_t index);
   void pop_front();

@@ -27,6 +27,10 @@ struct PipelineConfig {
   /// edge is paired with the GPS second nearest to (latest solution time + time since it arrived),
   /// which is unambiguous while the latency stays below half a second. (0, 500 ms).
   core::DurationNs max_nav_latency_ns = 400 * core::kNsPerMillisecond;
+  /// Whether on_bytes() gets the bytes' real host arrival times. False for a capture without
+  /// timestamps (a plain file): a forward jump of the receiver's time cannot then be told from a
+  /// gap in the stream, so only jumps back are detected (PipelineCounters).
+  bool arrival_times_known = true;
 };
 
 struct PipelineCounters {
@@ -42,6 +46,11 @@ struct PipelineCounters {
   std::uint64_t nav_samples = 0;
   std::uint64_t nav_rejected = 0;  ///< samples the history refused (out of order, invalid)
   std::uint64_t time_fixes = 0;
+  /// Jumps of the receiver's time (Pipeline::on_nav_record): back by more than max_gap (the
+  /// assembler's and the history's rule), forward by more than the host time since the previous
+  /// solution plus max_nav_latency + 500 ms (a gap in the stream is not a jump).
+  std::uint64_t receiver_time_jumps_back = 0;
+  std::uint64_t receiver_time_jumps_forward = 0;
   /// The newest accepted solution's status and time (for status lines); kInvalid before any.
   core::NavStatus last_nav_status = core::NavStatus::kInvalid;
   core::GpsTime last_nav_time;
@@ -91,7 +100,8 @@ class Pipeline {
   std::unique_ptr<Records> records_;
   std::unique_ptr<Samples> samples_;
   PipelineCounters counters_;
-  // The newest navigation time and when its bytes arrived: pairs PPS edges with GPS seconds.
+  // The newest navigation time and when its bytes arrived: pairs PPS edges with GPS seconds and
+  // tells the timer the receiver's time. It follows the receiver's time when that jumps back.
   bool have_nav_time_ = false;
   core::GpsTime last_nav_gps_;
   std::int64_t last_nav_arrival_mono_ns_ = 0;
