@@ -159,6 +159,19 @@ EventResult Georeferencer::push_mark(GpsTime t_pulse, EventSource source) {
   return accept(event);
 }
 
+EventResult Georeferencer::push_mark_without_time(EventSource source) {
+  GEOREF_EXPECTS(configured_);
+  PendingEvent event{};
+  event.event_number = next_event_number_++;
+  event.source = source;
+  event.clock_status = ClockStatus::kNone;
+  event.clock_flags = eo_flag::kClockNone;
+  ++counters_.events;
+  ++counters_.marks_without_time;
+  resolve(event, 0);
+  return EventResult::kEmitted;
+}
+
 EventResult Georeferencer::accept(const PendingEvent& event) {
   ++counters_.events;
   if (pending_count_ == 0 && !history_.empty() && event.t_mid <= history_.newest_time()) {

@@ -102,12 +102,14 @@ void Pipeline::on_mark(const core::decode::EventMark& mark) {
     ++counters_.marks_ignored;
     return;
   }
-  if (!mark.time_valid) {
-    ++counters_.marks_without_time;
-    return;
-  }
   const auto source =
       static_cast<core::EventSource>(mark.input >= 1 && mark.input <= 4 ? mark.input : 1);
+  if (!mark.time_valid) {
+    // The exposure happened: it gets its record (flagged clock-none, no pose), not silence.
+    ++counters_.marks_without_time;
+    georef_->push_mark_without_time(source);
+    return;
+  }
   georef_->push_mark(mark.t_gps, source);
 }
 

@@ -342,6 +342,28 @@ TEST_F(QueueTest, FullQueueRejectingTheNewestEmitsItFlagged) {
   EXPECT_NE(sink_.records[0].flags & eo_flag::kQueueOverflow, 0u);
 }
 
+// A mark the receiver could not time still is an exposure: one record, at once, numbered in
+// order, without time or pose; the marks around it wait for their navigation as usual.
+TEST_F(QueueTest, MarkWithoutTimeGetsItsRecordFlaggedAtOnce) {
+  configure(QueueFullPolicy::kResolveOldest);
+  nav_at(kStart);
+  EXPECT_EQ(georef_.push_mark(kStart + 2 * kNsPerMillisecond), EventResult::kQueued);
+  EXPECT_EQ(georef_.push_mark_without_time(EventSource::kMark2), EventResult::kEmitted);
+  ASSERT_EQ(sink_.records.size(), 1u);
+  const EoRecord& r = sink_.records[0];
+  EXPECT_EQ(r.event_number, 2u);
+  EXPECT_EQ(r.source, EventSource::kMark2);
+  EXPECT_EQ(r.flags, eo_flag::kClockNone | eo_flag::kNoPose);
+  EXPECT_FALSE(r.has_pose());
+  nav_at(kStart + k200Hz_ns);  // brackets the first mark
+  ASSERT_EQ(sink_.records.size(), 2u);
+  EXPECT_EQ(sink_.records[1].event_number, 1u);
+  EXPECT_EQ(sink_.records[1].flags, 0u);
+  EXPECT_EQ(georef_.counters().marks_without_time, 1u);
+  EXPECT_EQ(georef_.counters().events, 2u);
+  EXPECT_EQ(georef_.counters().emitted, 2u);
+}
+
 TEST_F(QueueTest, NavigationOutageResolvesAfterMaxWaitWithExtrapolationOrNoPose) {
   configure(QueueFullPolicy::kResolveOldest);
   nav_at(kStart);

@@ -26,11 +26,12 @@ const char* to_string(EventSource source);
 /// Quality flags of an EO record (bit set). A record without kNoPose carries a pose; the other
 /// bits say how far to trust it.
 namespace eo_flag {
-inline constexpr std::uint32_t kGap = 1u << 0;            ///< bracketing samples > max_gap apart
-inline constexpr std::uint32_t kExtrapolated = 1u << 1;   ///< beyond the history, within the limit
-inline constexpr std::uint32_t kNoPose = 1u << 2;         ///< no navigation within limits: pose NaN
-inline constexpr std::uint32_t kNavDegraded = 1u << 3;    ///< status below the configured minimum
-inline constexpr std::uint32_t kClockNone = 1u << 4;      ///< host edge without any clock mapping
+inline constexpr std::uint32_t kGap = 1u << 0;           ///< bracketing samples > max_gap apart
+inline constexpr std::uint32_t kExtrapolated = 1u << 1;  ///< beyond the history, within the limit
+inline constexpr std::uint32_t kNoPose = 1u << 2;        ///< no navigation within limits: pose NaN
+inline constexpr std::uint32_t kNavDegraded = 1u << 3;   ///< status below the configured minimum
+/// No GPS time: a host edge without any clock mapping, or a receiver mark without a valid time.
+inline constexpr std::uint32_t kClockNone = 1u << 4;
 inline constexpr std::uint32_t kClockCoarse = 1u << 5;    ///< clock mapping not yet locked
 inline constexpr std::uint32_t kClockHoldover = 1u << 6;  ///< no recent PPS: free-running clock
 inline constexpr std::uint32_t kClockHoldoverExceeded = 1u << 7;  ///< beyond the holdover limit

@@ -74,7 +74,8 @@ class Georeferencer {
     std::uint64_t late = 0;
     std::uint64_t forced = 0;  ///< resolved by advance_to() or flush()
     std::uint64_t queue_overflows = 0;
-    std::uint64_t clock_unmapped = 0;  ///< host edges with no clock mapping
+    std::uint64_t clock_unmapped = 0;      ///< host edges with no clock mapping
+    std::uint64_t marks_without_time = 0;  ///< push_mark_without_time() calls
   };
 
   Georeferencer() = default;
@@ -96,6 +97,10 @@ class Georeferencer {
   EventResult push_edge(std::int64_t t_mono_ns);
   /// A receiver event mark: the pulse at GPS time t_pulse, from mark input `source`.
   EventResult push_mark(GpsTime t_pulse, EventSource source = EventSource::kMark1);
+  /// A receiver event mark whose time the receiver could not give in GPS time (its time base,
+  /// week or GPS-UTC not yet known): the exposure happened, so it gets its EO record at once,
+  /// flagged kClockNone | kNoPose (no time, so no pose), with its event number.
+  EventResult push_mark_without_time(EventSource source = EventSource::kMark1);
 
   /// The receiver's time jumped (forward or back; the caller, which knows the host arrival
   /// times, detects it): the waiting events are stamped on the time line it left. They are
