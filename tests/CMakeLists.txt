@@ -30,6 +30,12 @@ if(GEOREF_BUILD_BENCHMARKS)
   add_test(NAME bench.core_smoke COMMAND bench_core --benchmark_min_time=0.01)
   set_tests_properties(bench.core_smoke PROPERTIES LABELS bench)
 
+  # The platform's floor for the daemon's CPU share: the cost of a wake-up (docs/performance.md).
+  add_executable(bench_wakeup_floor bench/bench_wakeup_floor.cpp)
+  georef_warnings(bench_wakeup_floor)
+  add_test(NAME bench.wakeup_floor_smoke COMMAND bench_wakeup_floor 50 --seconds 1)
+  set_tests_properties(bench.wakeup_floor_smoke PROPERTIES LABELS bench)
+
   add_executable(bench_decoders bench/bench_decoders.cpp)
   target_link_libraries(bench_decoders PRIVATE georef_core benchmark::benchmark)
   target_compile_definitions(bench_decoders PRIVATE GEOREF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -47,6 +53,7 @@ foreach(source IN LISTS GEOREF_FIRMWARE_TESTS)
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE georef_eo_io georef_recorder GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/firmware/src)  # internals
   georef_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS firmware)
 endforeach()

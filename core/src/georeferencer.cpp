@@ -102,6 +102,11 @@ Georeferencer::PendingEvent& Georeferencer::pending_at(std::size_t index) {
   return pending_[(pending_head_ + index) % kQueueCapacity];
 }
 
+GpsTime Georeferencer::oldest_pending_mid() const {
+  GEOREF_EXPECTS(pending_count_ > 0);
+  return pending_[pending_head_].t_mid;
+}
+
 void Georeferencer::pop_front() {
   pending_head_ = (pending_head_ + 1) % kQueueCapacity;
   --pending_count_;

@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "arrival_envelope.hpp"
 #include "georef/firmware/edge_fifo.hpp"
 #include "georef/firmware/eo_csv.hpp"
 #include "georef/firmware/eo_jsonl.hpp"
@@ -139,7 +140,20 @@ struct Daemon::State final : core::EoSink {
     std::uint64_t edge_drains = 0;     // drains at a camera edge that came in batch mode
     std::uint64_t early_drains = 0;    // drains at a wake-up for something else, late in a batch
     std::uint64_t prompt_windows = 0;  // switches from batch to prompt mode
+    // Quiet prompt windows: while the oldest waiting exposure's bracketing solution cannot have
+    // been sent yet (mid-exposure + the lower envelope of the delivery delay - kQuietMarginNs),
+    // the port stays out of the poll set even in prompt mode: no wake-up per message for
+    // solutions that cannot complete the bracket.
+    ArrivalEnvelope envelope;
+    std::int64_t newest_recorded_gps_ns = INT64_MIN;  // the newest solution fed to the envelope
+    std::uint64_t quiet_waits = 0;                    // loop turns that kept the port out
   } batching;
+  // The margin of the quiet window: the envelope's drift over its span (2 ms at 500 ppm) plus
+  // 1 ms for a solution sent sooner than any of the last 4 s.
+  static constexpr std::int64_t kQuietMarginNs = 3'000'000;
+  // Since when events have been waiting (0: none): the timer's ticks only need a wake-up of their
+  // own once one could be forced (max_wait after its mid-exposure; see run()).
+  std::int64_t pending_since_ns = 0;
 
   int signal_fd = -1;
   bool stop = false;
@@ -236,6 +250,25 @@ struct Daemon::State final : core::EoSink {
     if (!receiver) return;
     batching.backlog = false;
     batching.next_drain_ns = read_pass() + batching.batch_ns;
+    // A prompt read of a new solution: its delivery delay goes into the envelope.
+    core::GpsTime t_gps;
+    std::int64_t read_ns = 0;
+    if (batching.prompt && pipeline.newest_nav_time(&t_gps, &read_ns) &&
+        t_gps.ns != batching.newest_recorded_gps_ns) {
+      batching.newest_recorded_gps_ns = t_gps.ns;
+      batching.envelope.add(read_ns, read_ns - t_gps.ns);
+    }
+  }
+
+  /// Host time before which the oldest waiting event's bracketing solution cannot be read (see
+  /// SerialMode), or INT64_MIN when there is nothing to wait for or no envelope yet.
+  [[nodiscard]] std::int64_t quiet_until(std::int64_t now) const {
+    if (batching.batch_ns == 0 || batching.backlog || pipeline.georeferencer().pending() == 0) {
+      return INT64_MIN;
+    }
+    std::int64_t offset = 0;
+    if (!batching.envelope.min_offset(now, &offset)) return INT64_MIN;
+    return pipeline.georeferencer().oldest_pending_mid().ns + offset - kQuietMarginNs;
   }
 
   // One pass of service_receiver(); returns the time of its last read.
@@ -383,7 +416,7 @@ struct Daemon::State final : core::EoSink {
         "); feed clients %zu; "
         "allocations since start-up %lld; serial: %" PRIu64 " reads (%" PRIu64
         " empty), batch %.0f ms, %" PRIu64 " timed drains, %" PRIu64 " early drains, %" PRIu64
-        " edge drains, %" PRIu64 " prompt windows",
+        " edge drains, %" PRIu64 " prompt windows, %" PRIu64 " quiet waits",
         up_s, port_state, pc.bytes, frames, crc, skipped,
         receiver ? receiver->counters().reopens : 0, core::to_string(pc.last_nav_status),
         pc.nav_samples, pc.nav_rejected, pc.receiver_time_jumps_back,
@@ -396,7 +429,7 @@ struct Daemon::State final : core::EoSink {
         feed.clients(), allocations, receiver ? receiver->counters().reads : 0,
         receiver ? receiver->counters().empty_reads : 0,
         1e-6 * static_cast<double>(batching.batch_ns), batching.batch_drains, batching.early_drains,
-        batching.edge_drains, batching.prompt_windows);
+        batching.edge_drains, batching.prompt_windows, batching.quiet_waits);
     if (n < 0) return 0;
     return std::min(static_cast<std::size_t>(n), capacity - 1);
   }
@@ -603,11 +636,15 @@ int Daemon::run() {
     for (pollfd& p : fds) p = pollfd{-1, POLLIN, 0};
     fds[kSignal].fd = s.signal_fd;
     // The port: in the poll set in prompt mode; in batch mode drained on time (below).
+    const std::int64_t now = mono_now();
     const bool prompt = s.serial_prompt();
     if (prompt && !s.batching.prompt) ++s.batching.prompt_windows;
     s.batching.prompt = prompt;
     const int receiver_fd = s.receiver ? s.receiver->poll_fd() : -1;
-    fds[kReceiver].fd = prompt ? receiver_fd : -1;
+    const std::int64_t quiet_until = prompt ? s.quiet_until(now) : INT64_MIN;
+    const bool quiet = now < quiet_until;
+    if (quiet) ++s.batching.quiet_waits;
+    fds[kReceiver].fd = prompt && !quiet ? receiver_fd : -1;
     if (s.config.camera.kind == EdgeInputKind::kGpio) fds[kCamera].fd = s.camera_gpio.poll_fd();
     if (s.config.pps.kind == EdgeInputKind::kGpio) fds[kPps].fd = s.pps_gpio.poll_fd();
     for (std::size_t i = 0; i < s.fifo_count; ++i) {
@@ -615,11 +652,25 @@ int Daemon::run() {
     }
     fds[kFeed].fd = s.feed.listen_fd();
 
-    const std::int64_t now = mono_now();
     // The timer's ticks run before every input anyway (advance_timer); waking up for one only
-    // matters while events wait for navigation that may never come.
-    std::int64_t wake = s.pipeline.georeferencer().pending() > 0 ? s.next_tick_ns : INT64_MAX;
+    // matters while events wait for navigation that may never come, i.e. once the oldest could
+    // be forced: max_wait after its mid-exposure, which is at least max_wait - max_latency
+    // after it began to wait (a mark comes up to max_latency after its pulse).
+    const std::size_t pending = s.pipeline.georeferencer().pending();
+    if (pending == 0) {
+      s.pending_since_ns = 0;
+    } else if (s.pending_since_ns == 0) {
+      s.pending_since_ns = now;
+    }
+    std::int64_t wake = INT64_MAX;
+    if (pending > 0) {
+      const std::int64_t forcing_from =
+          s.pending_since_ns + s.config.pipeline.georeferencer.max_wait_ns -
+          s.config.pipeline.max_nav_latency_ns - s.config.timer_period_ns;
+      wake = std::max(s.next_tick_ns, forcing_from);
+    }
     if (!prompt && receiver_fd >= 0) wake = std::min(wake, s.batching.next_drain_ns);
+    if (quiet && receiver_fd >= 0) wake = std::min(wake, quiet_until);
     if (s.receiver && s.receiver->next_maintenance_ns() >= 0) {
       wake = std::min(wake, s.receiver->next_maintenance_ns());
     }

@@ -6,6 +6,8 @@
 #     bytes that completed the bracket to the EO record written and sent).
 #  2. System calls and wake-ups per second of flight under `strace -c -f` (if installed): a
 #     20 s flight, the counts divided by the time the daemon ran.
+#     Then bench_wakeup_floor (if built): the CPU of a loop that only wakes up 5, 10, 20 times a
+#     second, the platform's floor for a daemon with as many wake-ups.
 #  3. Instructions per second of flight under callgrind (valgrind): two runs of different length,
 #     the difference divided by the difference in flight time (start-up cancels out).
 # Usage: tests/bench/bench_georefd.sh [BUILD_DIR] [SECONDS]   (default build/release, 60)
@@ -80,6 +82,12 @@ echo "$status" | grep -o "cpu [0-9.]* s ([0-9.]* % of a core; process user [0-9.
 echo "$status" | grep -o "latency p50 [0-9]* us p99 [0-9]* us ([0-9]*)"
 grep -o "timing bytes: .*" "$work/play.log" || true
 echo "$status" | grep -o "serial: .*" || true
+# The platform's floor: what the same number of wake-ups costs a loop that does nothing else.
+if [ -x "$build/tests/bench_wakeup_floor" ]; then
+  wakeups=$(echo "$status" | grep -o "serial: [0-9]* reads" | grep -o "[0-9]*" || echo 0)
+  echo "== the platform's cost of waking up (bench_wakeup_floor; georefd made $((wakeups / seconds)) port reads/s)"
+  "$build/tests/bench_wakeup_floor" 5 10 20 --seconds 10
+fi
 
 if command -v strace > /dev/null; then
   echo "== system calls per second the daemon ran (strace -c -f, 20 s flight)"

@@ -114,6 +114,8 @@ class Georeferencer {
   void flush();
 
   [[nodiscard]] std::size_t pending() const { return pending_count_; }
+  /// Mid-exposure time of the oldest waiting event; requires pending() > 0.
+  [[nodiscard]] GpsTime oldest_pending_mid() const;
   [[nodiscard]] const Counters& counters() const { return counters_; }
   [[nodiscard]] const NavHistory& history() const { return history_; }
   [[nodiscard]] const ClockModel& clock() const { return clock_; }

@@ -81,6 +81,14 @@ class Pipeline {
   void finish();
 
   [[nodiscard]] const PipelineCounters& counters() const { return counters_; }
+  /// The newest navigation time seen (any record with a valid time; it follows a jump back) and
+  /// the host time of the read that brought it; false before any.
+  [[nodiscard]] bool newest_nav_time(core::GpsTime* t_gps, std::int64_t* read_mono_ns) const {
+    if (!have_nav_time_) return false;
+    *t_gps = last_nav_gps_;
+    *read_mono_ns = last_nav_arrival_mono_ns_;
+    return have_nav_time_;
+  }
   [[nodiscard]] const core::Georeferencer& georeferencer() const { return *georef_; }
   [[nodiscard]] const core::decode::DecoderSet& decoders() const { return *decoders_; }
   [[nodiscard]] const core::decode::NavAssembler& assembler() const { return assembler_; }
