@@ -579,3 +579,72 @@ TEST(DataSnooping, DISABLED_ManySeeds) {
       100.0 * total.expected_false / static_cast<double>(total.good),
       static_cast<double>(iterations) / n, total.seconds / n);
 }
+
+// Where the found rate goes below the single-blunder theory (docs/data-snooping.md), not run by
+// default: each blunder alone, with the same noise (the project with every other blunder taken
+// out of its observations), through one round of snooping -- is it the first rejection? -- against
+// the full snooping of the block with all of them. "alone but not together" is what the other
+// blunders cost the procedure; "neither" is the test's own miss with that noise.
+//   GEOREF_SNOOP_SEEDS=N test_calibration_data_snooping --gtest_also_run_disabled_tests
+//   --gtest_filter=*SingleBlunderRealised
+TEST(DataSnooping, DISABLED_SingleBlunderRealised) {
+  const char* env = std::getenv("GEOREF_SNOOP_SEEDS");
+  const int n = env != nullptr ? std::atoi(env) : 5;
+  // GEOREF_SNOOP_ALONE_FULL=1: each blunder alone through the whole snooping (found = among the
+  // rejections); else one round (found = the first rejection).
+  const bool full_alone = std::getenv("GEOREF_SNOOP_ALONE_FULL") != nullptr;
+  hc::SnoopingOptions one_round;
+  if (!full_alone) {
+    one_round.max_iterations = 2;  // the first round's rejection, then the result
+    one_round.batch_factor = std::numeric_limits<double>::infinity();
+  }
+  long alone_and_together = 0, alone_only = 0, together_only = 0, neither = 0;
+  for (int seed = 1; seed <= n; ++seed) {
+    const hp::Simulation sim = pavia(static_cast<std::uint64_t>(seed), 0.01);
+    const Snooped full = snoop_and_score(sim, {});
+    std::set<Key> found_together;
+    for (const hc::Rejection& x : full.result.rejections) {
+      if (x.kind == hc::SnoopedKind::image_point) found_together.insert({x.image, x.point});
+    }
+    hp::Project clean = project_from_simulation(sim);
+    std::map<std::pair<std::size_t, std::size_t>, std::size_t> at_index;
+    for (std::size_t k = 0; k < clean.image_points.size(); ++k) {
+      at_index[{clean.image_points[k].image, clean.image_points[k].point}] = k;
+    }
+    for (const hp::SimBlunder& b : sim.blunders) {
+      hp::ImagePoint& ip = clean.image_points[at_index.at({b.image, b.point})];
+      ip.x_mm -= b.dx_um * 1e-3;
+      ip.y_mm -= b.dy_um * 1e-3;
+    }
+    for (const hp::SimBlunder& b : sim.blunders) {
+      const Key key{sim.images[b.image].id, sim.points[b.point].id};
+      hp::Project alone = clean;
+      hp::ImagePoint& ip = alone.image_points[at_index.at({b.image, b.point})];
+      ip.x_mm += b.dx_um * 1e-3;
+      ip.y_mm += b.dy_um * 1e-3;
+      bool found_alone = false;
+      try {
+        const hc::SnoopingResult r = hc::snoop(alone, {}, {}, one_round);
+        for (std::size_t i = 0; i < r.rejections.size() && (full_alone || i == 0); ++i) {
+          found_alone = found_alone ||
+                        (r.rejections[i].image == key.first && r.rejections[i].point == key.second);
+        }
+      } catch (const hc::CalibrationError&) {
+        continue;  // not in the AT (a point the AT leaves out)
+      }
+      const bool together = found_together.count(key) != 0;
+      if (found_alone && together) ++alone_and_together;
+      if (found_alone && !together) {
+        ++alone_only;
+        std::printf("  seed %d %s/%s (%.1f, %.1f) um: found alone, not together\n", seed,
+                    key.first.c_str(), key.second.c_str(), b.dx_um, b.dy_um);
+      }
+      if (!found_alone && together) ++together_only;
+      if (!found_alone && !together) ++neither;
+    }
+  }
+  std::printf(
+      "%d seeds: found alone and together %ld, alone only %ld, together only %ld, "
+      "neither %ld\n",
+      n, alone_and_together, alone_only, together_only, neither);
+}
