@@ -54,6 +54,38 @@ firmware::PipelineConfig config_for(const Flight& flight, const StreamPlan& plan
   return config;
 }
 
+// The flight both tests use (a fixed start, so that the bytes are a function of the plans) and
+// its stream plan: pulses from 20 s (after the clock model has locked) every 1.3 s, off the grid.
+FlightPlan flight_plan() {
+  FlightPlan fp;
+  fp.start = core::GpsTime::from_ns(1'400'000'000 * kNsPerSecond);
+  return fp;
+}
+
+StreamPlan stream_plan(StreamProtocol protocol, bool marks, double end_s) {
+  StreamPlan plan;
+  plan.protocol = protocol;
+  plan.end_s = end_s;
+  plan.receiver_marks = marks;
+  plan.first_pulse_ns = 20 * kNsPerSecond + 345'679;
+  plan.pulse_interval_ns = 1'300 * kNsPerMillisecond + 7;
+  return plan;
+}
+
+// The true camera at an exposure's mid-time: projection centre and R_L_c.
+struct TrueCamera {
+  Eigen::Vector3d p_c_L;
+  Eigen::Matrix3d R_L_c;
+};
+
+TrueCamera true_camera(const Flight& flight, const PulseTruth& pulse,
+                       const firmware::PipelineConfig& config) {
+  const TruthState truth = flight.at(pulse.t_mid);
+  const Eigen::Matrix3d R_L_b = flight.frame().R_L_G() * test::truth_R_G_b(truth);
+  return {truth.p_L + R_L_b * config.georeferencer.mount.lever_b,
+          R_L_b * core::R_from_opk(config.georeferencer.mount.boresight)};
+}
+
 // Feeds bytes and edges in host-time order, with a 10 ms timer, as georefd's event loop does.
 RowSink run(const SimulatedStreams& streams, const firmware::PipelineConfig& config,
             firmware::Pipeline& pipeline) {
@@ -96,15 +128,8 @@ class PipelineStreams : public ::testing::TestWithParam<Case> {};
 
 TEST_P(PipelineStreams, GivesTheTrueEoAndReplaysBitIdentically) {
   const Case c = GetParam();
-  FlightPlan fp;
-  fp.start = core::GpsTime::from_ns(1'400'000'000 * kNsPerSecond);
-  const Flight flight(fp);
-  StreamPlan plan;
-  plan.protocol = c.protocol;
-  plan.end_s = 240.0;
-  plan.receiver_marks = c.marks;
-  plan.first_pulse_ns = 20 * kNsPerSecond + 345'679;  // after the clock model has locked
-  plan.pulse_interval_ns = 1'300 * kNsPerMillisecond + 7;
+  const Flight flight(flight_plan());
+  const StreamPlan plan = stream_plan(c.protocol, c.marks, 240.0);
   const SimulatedStreams streams = simulate_streams(flight, plan);
   const firmware::PipelineConfig config = config_for(flight, plan);
 
@@ -116,18 +141,15 @@ TEST_P(PipelineStreams, GivesTheTrueEoAndReplaysBitIdentically) {
   EXPECT_EQ(pipeline->georeferencer().clock().counters().rejected_outlier, 0u);
 
   double worst_time_ns = 0.0, worst_p = 0.0, worst_a = 0.0;
-  const Eigen::Matrix3d R_b_c = core::R_from_opk(config.georeferencer.mount.boresight);
   for (std::size_t i = 0; i < first.records.size(); ++i) {
     const core::EoRecord& eo = first.records[i];
     ASSERT_TRUE(eo.has_pose()) << i;
     EXPECT_EQ(eo.flags, 0u) << i;
     worst_time_ns = std::max(
         worst_time_ns, static_cast<double>(std::llabs(eo.t_pulse - streams.pulses[i].t_pulse)));
-    const TruthState truth = flight.at(streams.pulses[i].t_mid);
-    const Eigen::Matrix3d R_L_b = flight.frame().R_L_G() * test::truth_R_G_b(truth);
-    const Eigen::Vector3d p_c_L = truth.p_L + R_L_b * config.georeferencer.mount.lever_b;
-    worst_p = std::max(worst_p, (eo.p_c_L - p_c_L).norm());
-    worst_a = std::max(worst_a, core::rotation_angle_between(eo.R_L_c, R_L_b * R_b_c));
+    const TrueCamera camera = true_camera(flight, streams.pulses[i], config);
+    worst_p = std::max(worst_p, (eo.p_c_L - camera.p_c_L).norm());
+    worst_a = std::max(worst_a, core::rotation_angle_between(eo.R_L_c, camera.R_L_c));
   }
   std::printf("%s, %s: %zu exposures, worst pulse time %.0f ns, camera %.4f mm, %.4f mgon\n",
               c.protocol == StreamProtocol::kNovatel ? "NovAtel" : "Applanix",
@@ -201,15 +223,9 @@ TEST_P(PipelineStreams, GivesTheTrueEoAndReplaysBitIdentically) {
 class PipelineTimeJumps : public ::testing::TestWithParam<StreamProtocol> {};
 
 TEST_P(PipelineTimeJumps, HostEdgesFollowTheReceiversTimeLine) {
-  FlightPlan fp;
-  fp.start = core::GpsTime::from_ns(1'400'000'000 * kNsPerSecond);
+  const FlightPlan fp = flight_plan();
   const Flight flight(fp);
-  StreamPlan plan;
-  plan.protocol = GetParam();
-  plan.end_s = 110.0;
-  plan.receiver_marks = false;
-  plan.first_pulse_ns = 20 * kNsPerSecond + 345'679;
-  plan.pulse_interval_ns = 1'300 * kNsPerMillisecond + 7;
+  StreamPlan plan = stream_plan(GetParam(), false, 110.0);
   const core::DurationNs shift_ns = 3 * kNsPerSecond;
   plan.label_shift_ns = shift_ns;
   plan.label_shift_begin_s = 45.0;
@@ -224,7 +240,6 @@ TEST_P(PipelineTimeJumps, HostEdgesFollowTheReceiversTimeLine) {
   EXPECT_EQ(pipeline->georeferencer().clock().counters().relabels, 2u);
   EXPECT_EQ(pipeline->georeferencer().history().counters().time_jumps_back, 1u);
 
-  const Eigen::Matrix3d R_b_c = core::R_from_opk(config.georeferencer.mount.boresight);
   int unflagged = 0, coarse = 0, must_be_flagged = 0, must_be_clean = 0;
   for (std::size_t i = 0; i < sink.records.size(); ++i) {
     const core::EoRecord& eo = sink.records[i];
@@ -249,15 +264,13 @@ TEST_P(PipelineTimeJumps, HostEdgesFollowTheReceiversTimeLine) {
       continue;
     }
     const core::GpsTime label = pulse.t_pulse + (shifted ? shift_ns : 0);
-    const TruthState truth = flight.at(pulse.t_mid);
-    const Eigen::Matrix3d R_L_b = flight.frame().R_L_G() * test::truth_R_G_b(truth);
-    const Eigen::Vector3d p_c_L = truth.p_L + R_L_b * config.georeferencer.mount.lever_b;
-    const double dp = (eo.p_c_L - p_c_L).norm();
+    const TrueCamera camera = true_camera(flight, pulse, config);
+    const double dp = (eo.p_c_L - camera.p_c_L).norm();
     if (eo.flags == 0) {
       // As in the test above: the locked mapping and the edge's jitter, 2 us.
       EXPECT_LT(std::fabs(static_cast<double>(eo.t_pulse - label)), 2'000.0);
       EXPECT_LT(dp, 0.2e-3);
-      EXPECT_LT(core::rad_to_mgon(core::rotation_angle_between(eo.R_L_c, R_L_b * R_b_c)), 0.1);
+      EXPECT_LT(core::rad_to_mgon(core::rotation_angle_between(eo.R_L_c, camera.R_L_c)), 0.1);
     } else {
       // Flagged (coarse clock: offset from the first pairs, the 25 ppm host drift unknown for
       // up to 16 s, 0.4 ms): still on the right time line, centimetres, not 210 m.
