@@ -87,7 +87,7 @@ class Pipeline {
     if (!have_nav_time_) return false;
     *t_gps = last_nav_gps_;
     *read_mono_ns = last_nav_arrival_mono_ns_;
-    return have_nav_time_;
+    return true;
   }
   [[nodiscard]] const core::Georeferencer& georeferencer() const { return *georef_; }
   [[nodiscard]] const core::decode::DecoderSet& decoders() const { return *decoders_; }
