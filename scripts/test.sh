@@ -17,7 +17,13 @@ for preset in "${presets[@]}"; do
   if [ "${preset}" = sanitize ]; then export GEOREF_POWER_CUTS=${GEOREF_POWER_CUTS:-12}; fi
   cmake --preset "${preset}" >/dev/null
   cmake --build --preset "${preset}" -j "${jobs}"
-  ctest --preset "${preset}" -j "${jobs}"
+  # Twice as many tests as cores: the daemon's end-to-end tests play flights at real rate and
+  # mostly sleep (82 s of power cuts, a 61 s fault flight, ...). tests/ctest-cost-data.txt (the
+  # tests of 2 s and more, as ctest measured them) makes ctest start the long ones first on a
+  # fresh build tree; ctest keeps its own measurements there after that.
+  cost="build/${preset}/Testing/Temporary/CTestCostData.txt"
+  [ -f "${cost}" ] || { mkdir -p "$(dirname "${cost}")" && cp tests/ctest-cost-data.txt "${cost}"; }
+  ctest --preset "${preset}" -j "$((2 * jobs))"
 done
 # The arm64 hardware-in-the-loop test under qemu (docs/hil.md); exit 77 = skipped (loudly).
 if [ "${GEOREF_SKIP_HIL:-0}" != 1 ] && [ $# -eq 0 ]; then
