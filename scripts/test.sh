@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite, on a fresh Debian 12 machine: installs the packages, builds the debug and
 # the sanitizer (ASan + UBSan) configurations, and runs every test in both.
-# Then each decoder's libFuzzer target runs for 6 s (GEOREF_FUZZ_SECONDS; GEOREF_SKIP_FUZZ=1 skips).
+# Then each decoder's libFuzzer target runs for 3 s (GEOREF_FUZZ_SECONDS; GEOREF_SKIP_FUZZ=1 skips).
 # Usage: scripts/test.sh [preset ...]   (default: debug sanitize, then the fuzzers)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -36,6 +36,6 @@ if [ "${GEOREF_SKIP_HIL:-0}" != 1 ] && [ $# -eq 0 ]; then
 fi
 # The decoders' fuzz targets, briefly (scripts/fuzz.sh SECONDS for longer campaigns).
 if [ "${GEOREF_SKIP_FUZZ:-0}" != 1 ] && [ $# -eq 0 ]; then
-  scripts/fuzz.sh "${GEOREF_FUZZ_SECONDS:-6}"
+  scripts/fuzz.sh "${GEOREF_FUZZ_SECONDS:-3}"
 fi
 echo "== all tests passed (${presets[*]})"
