@@ -15,6 +15,10 @@ option(GEOREF_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(GEOREF_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(GEOREF_FUZZ "Build the libFuzzer targets (clang only; implies ASan + UBSan)" OFF)
 option(GEOREF_BUILD_HOST "Build the ground side (host/, tools/); off for the on-board cross build" ON)
+# Off: the ground side without the calibration (bundle adjustment, the calibration methods, the
+# project folder), so `georef` has only decode and replay. The sanitizer build uses it: it runs no
+# host tests, and compiling the calibration under ASan was a sixth of the CI time.
+option(GEOREF_BUILD_CALIBRATION "Build the calibration and georef's calibration subcommands" ON)
 
 include(GeorefWarnings)
 

@@ -2,17 +2,19 @@
 # One header-only interface for the shared camera model; each part has its own cmake file so that
 # the libraries can grow independently:
 #   georef_host_bundle   photogrammetric model, least-squares engine, AT, covariances (bundle.cmake)
+#   georef_host_tables   CSV tables and atomic writes (project.cmake; also without the calibration)
 #   georef_host_project  the calibration project folder: reading, validating, writing; the
 #                        calibration-flight simulator (project.cmake)
 add_library(georef_host_model INTERFACE)
 target_include_directories(georef_host_model INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(georef_host_model INTERFACE georef_core)
 
-foreach(part bundle project calibration)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake)
-    include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake)
-  endif()
-endforeach()
+# With GEOREF_BUILD_CALIBRATION off only the tables are built (project.cmake returns early).
+include(${CMAKE_CURRENT_SOURCE_DIR}/project.cmake)
+if(GEOREF_BUILD_CALIBRATION)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/bundle.cmake)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/calibration.cmake)
+endif()
 
 # The host's numerical libraries are optimised in Debug builds too (-O2 with the debug info and
 # assertions kept): Eigen's fixed-size kernels are ~30x slower at -O0, which made the adjustment
@@ -20,7 +22,7 @@ endforeach()
 # (Not in the sanitizer build, which does not run the host tests and only needs the libraries
 # for the georef tool: -O0 compiles faster there.)
 if(CMAKE_BUILD_TYPE STREQUAL "Debug" AND NOT GEOREF_SANITIZE)
-  foreach(target georef_host_bundle georef_host_project georef_host_calibration)
+  foreach(target georef_host_tables georef_host_bundle georef_host_project georef_host_calibration)
     if(TARGET ${target})
       target_compile_options(${target} PRIVATE -O2)
     endif()

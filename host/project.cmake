@@ -3,11 +3,20 @@
 # block, atomic writers of the results (calibration.json, eo.csv, checkpoints.csv, summary.json)
 # and the calibration-flight simulator (`georef simulate`).
 find_package(nlohmann_json 3 REQUIRED)
-add_library(georef_host_project STATIC
+# georef_host_tables: the CSV tables and atomic writes alone, for the tools that read or write
+# tables but calibrate nothing (`georef replay`, the sample tools); built in every host build.
+add_library(georef_host_tables STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/src/project/csv_table.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/project/atomic_write.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/project/atomic_write.cpp)
+target_link_libraries(georef_host_tables PUBLIC georef_host_model)
+georef_warnings(georef_host_tables)
+if(NOT GEOREF_BUILD_CALIBRATION)
+  return()
+endif()
+
+add_library(georef_host_project STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/src/project/project.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/project/results.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/project/simulate.cpp)
-target_link_libraries(georef_host_project PUBLIC georef_host_model nlohmann_json::nlohmann_json)
+target_link_libraries(georef_host_project PUBLIC georef_host_tables nlohmann_json::nlohmann_json)
 georef_warnings(georef_host_project)

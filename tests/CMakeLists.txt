@@ -108,7 +108,7 @@ add_subdirectory(sim)
 # The host's tests are long to build (Eigen, CHOLMOD) and run under ASan; the sanitize preset
 # leaves them to the debug pass.
 option(GEOREF_BUILD_HOST_TESTS "Build the host calibration tests" ON)
-if(GEOREF_BUILD_HOST_TESTS)
+if(GEOREF_BUILD_HOST_TESTS AND GEOREF_BUILD_CALIBRATION)
   add_subdirectory(host)
 endif()
 add_subdirectory(daemon)

@@ -19,24 +19,28 @@ georef_warnings(georef-make-sample)
 
 add_executable(georef-replay-sample sample/replay_sample.cpp)
 target_link_libraries(georef-replay-sample PRIVATE georef_core georef_eo_io georef_tools_common
-                                                   georef_host_project nlohmann_json::nlohmann_json)
+                                                   georef_host_tables nlohmann_json::nlohmann_json)
 georef_warnings(georef-replay-sample)
 
-# The host command line (`georef decode ...`; more subcommands arrive with their issues).
+# The host command line: decode and replay always; simulate, at, calibrate, evaluate and
+# experiment with the calibration (GEOREF_BUILD_CALIBRATION; main.cpp sees GEOREF_CLI_CALIBRATION).
 find_package(CLI11 REQUIRED)
-add_executable(georef georef/main.cpp georef/decode_command.cpp georef/replay_command.cpp
-                      georef/simulate_command.cpp georef/at_command.cpp
-                      georef/calibrate_command.cpp georef/evaluate_command.cpp
-                      georef/experiment_command.cpp)
+add_executable(georef georef/main.cpp georef/decode_command.cpp georef/replay_command.cpp)
 target_include_directories(georef PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(georef PRIVATE georef_core georef_recording_replay georef_eo_io georef_daemon_config
-                                     georef_tools_common
-                                     georef_host_project georef_host_calibration CLI11::CLI11
+                                     georef_tools_common georef_host_tables CLI11::CLI11
                                      nlohmann_json::nlohmann_json)
+if(GEOREF_BUILD_CALIBRATION)
+  target_sources(georef PRIVATE georef/simulate_command.cpp georef/at_command.cpp
+                                georef/calibrate_command.cpp georef/evaluate_command.cpp
+                                georef/experiment_command.cpp)
+  target_link_libraries(georef PRIVATE georef_host_project georef_host_calibration)
+  target_compile_definitions(georef PRIVATE GEOREF_CLI_CALIBRATION=1)
+endif()
 georef_warnings(georef)
 add_subdirectory(player)
 
 # An EO log against a simulated flight's truth (the quick start's check).
 add_executable(georef-compare-truth sample/compare_truth.cpp)
-target_link_libraries(georef-compare-truth PRIVATE georef_core georef_host_project CLI11::CLI11)
+target_link_libraries(georef-compare-truth PRIVATE georef_core georef_host_tables CLI11::CLI11)
 georef_warnings(georef-compare-truth)

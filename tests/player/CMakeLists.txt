@@ -11,7 +11,15 @@ target_compile_definitions(test_player PRIVATE GEOREF_PLAY="$<TARGET_FILE:georef
                                                GEOREF_SIMSTREAM="$<TARGET_FILE:georef-simstream>")
 add_dependencies(test_player georef-play georef-simstream)
 georef_warnings(test_player)
-gtest_discover_tests(test_player DISCOVERY_TIMEOUT 60 PROPERTIES LABELS player TIMEOUT 60)
+# The tests that bound the player's pacing (lateness of bytes and edges, in milliseconds) run alone:
+# beside two CPU-bound tests on this 2-core machine the scheduler alone made the player's own
+# writes 8 ms late at p99 (the pty test's bound is 10 ms). The others run in parallel as usual.
+set(GEOREF_PLAYER_PACING_TESTS
+    "Player.PtyDeliversTheRecordedBytesOnSchedule:Player.EdgeFifoCarriesEveryEdgeAtItsExactMappedTime:Player.UnplugHangsUpAndTheReopenedLinkCarriesTheRest:Player.RawCaptureIsPacedAtTheBaudRate")
+gtest_discover_tests(test_player DISCOVERY_TIMEOUT 60 TEST_FILTER "-${GEOREF_PLAYER_PACING_TESTS}"
+                     PROPERTIES LABELS player TIMEOUT 60)
+gtest_discover_tests(test_player DISCOVERY_TIMEOUT 60 TEST_FILTER "${GEOREF_PLAYER_PACING_TESTS}"
+                     PROPERTIES LABELS player TIMEOUT 60 RUN_SERIAL TRUE)
 
 # End to end: a simstream recording through `georef replay` (camera line 0, PPS line 1) gives a
 # posed EO record for every exposure.

@@ -1,14 +1,16 @@
-// georef: the host command line. Subcommands so far: decode, replay. (calibrate, simulate, replay,
-// evaluate, ... arrive with their issues.)
+// georef: the host command line: decode and replay (the on-board data), and with the calibration
+// built (GEOREF_CLI_CALIBRATION) simulate, at, calibrate, evaluate and experiment.
 #include <CLI/CLI.hpp>
 
+#include "georef/decode_command.hpp"
+#include "georef/replay_command.hpp"
+#if GEOREF_CLI_CALIBRATION
 #include "georef/at_command.hpp"
 #include "georef/calibrate_command.hpp"
-#include "georef/decode_command.hpp"
 #include "georef/evaluate_command.hpp"
 #include "georef/experiment_command.hpp"
-#include "georef/replay_command.hpp"
 #include "georef/simulate_command.hpp"
+#endif
 
 int main(int argc, char** argv) {
   CLI::App app{"georef: direct georeferencing for airborne cameras (host tools)", "georef"};
@@ -16,11 +18,13 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "georef 0.1.0");
   georef::tools::add_decode_command(app);
   georef::tools::add_replay_command(app);
+#if GEOREF_CLI_CALIBRATION
   georef::tools::add_simulate_command(app);
   georef::tools::add_at_command(app);
   georef::tools::add_calibrate_command(app);
   georef::tools::add_evaluate_command(app);
   georef::tools::add_experiment_command(app);
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
