@@ -147,10 +147,14 @@ struct Daemon::State final : core::EoSink {
     ArrivalEnvelope envelope;
     std::int64_t newest_recorded_gps_ns = INT64_MIN;  // the newest solution fed to the envelope
     std::uint64_t quiet_waits = 0;                    // loop turns that kept the port out
+    std::uint64_t line_buffer_refills = 0;            // full buffer, then nothing: read on promptly
   } batching;
   // The margin of the quiet window: the envelope's drift over its span (2 ms at 500 ppm) plus
   // 1 ms for a solution sent sooner than any of the last 4 s.
   static constexpr std::int64_t kQuietMarginNs = 3'000'000;
+  // What one read of a tty returns at most: n_tty's 4 KiB line buffer keeps a byte free. A read
+  // this long may have left more behind (a pipe's reads return up to the 4 KiB asked for).
+  static constexpr std::size_t kLineBufferBytes = 4095;
   // Since when events have been waiting (0: none): the timer's ticks only need a wake-up of their
   // own once one could be forced (max_wait after its mid-exposure; see run()).
   std::int64_t pending_since_ns = 0;
@@ -285,12 +289,21 @@ struct Daemon::State final : core::EoSink {
         bytes_read_ns = r.t_mono_ns;
         pipeline.on_bytes(r.t_mono_ns, buf, r.bytes);
         in_bytes = false;
-        if (r.bytes < sizeof buf) return last_read_ns;  // drained: poll or the batch says when
+        // Shorter than what a tty's line buffer can hold: drained (poll or the batch says when).
+        if (r.bytes < kLineBufferBytes) return last_read_ns;
         continue;
       }
       if (r.status == hal::ReadStatus::kEnd ||
           (r.status == hal::ReadStatus::kDown && !receiver_device->can_reopen())) {
         input_ended = true;
+      }
+      // Nothing after a full line buffer: what came beyond it waits in the port's buffers until
+      // a kernel worker moves it on, after this read. Read on promptly (backlog) until a short
+      // read, or a batch of more than 4 KiB would be drained 4 KiB at a time and the port fall
+      // behind (docs/georefd.md, "More than 4 KiB in a batch").
+      if (r.status == hal::ReadStatus::kWouldBlock && i > 0) {
+        batching.backlog = true;
+        ++batching.line_buffer_refills;
       }
       return last_read_ns;
     }
@@ -416,7 +429,8 @@ struct Daemon::State final : core::EoSink {
         "); feed clients %zu; "
         "allocations since start-up %lld; serial: %" PRIu64 " reads (%" PRIu64
         " empty), batch %.0f ms, %" PRIu64 " timed drains, %" PRIu64 " early drains, %" PRIu64
-        " edge drains, %" PRIu64 " prompt windows, %" PRIu64 " quiet waits",
+        " edge drains, %" PRIu64 " prompt windows, %" PRIu64 " quiet waits, %" PRIu64
+        " line-buffer refills",
         up_s, port_state, pc.bytes, frames, crc, skipped,
         receiver ? receiver->counters().reopens : 0, core::to_string(pc.last_nav_status),
         pc.nav_samples, pc.nav_rejected, pc.receiver_time_jumps_back,
@@ -429,7 +443,8 @@ struct Daemon::State final : core::EoSink {
         feed.clients(), allocations, receiver ? receiver->counters().reads : 0,
         receiver ? receiver->counters().empty_reads : 0,
         1e-6 * static_cast<double>(batching.batch_ns), batching.batch_drains, batching.early_drains,
-        batching.edge_drains, batching.prompt_windows, batching.quiet_waits);
+        batching.edge_drains, batching.prompt_windows, batching.quiet_waits,
+        batching.line_buffer_refills);
     if (n < 0) return 0;
     return std::min(static_cast<std::size_t>(n), capacity - 1);
   }

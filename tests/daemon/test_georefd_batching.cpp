@@ -14,7 +14,10 @@
 
 #include <algorithm>
 #include <atomic>
+#include <fstream>
 #include <thread>
+
+#include <nlohmann/json.hpp>
 
 #include "daemon/georefd_harness.hpp"
 
@@ -34,7 +37,8 @@ long last_status(const std::string& log, const std::string& key) {
 }
 
 // Plays the flight into georefd while a watcher stamps every EO line as it appears in the log.
-BatchRun play(const DaemonSetup& setup, const std::string& flight) {
+BatchRun play(const DaemonSetup& setup, const std::string& flight,
+              const std::vector<std::string>& player_extra = {}) {
   BatchRun out;
   setup.write_config();
   Process daemon;
@@ -63,9 +67,10 @@ BatchRun play(const DaemonSetup& setup, const std::string& flight) {
     if (fd >= 0) ::close(fd);
   });
   Process player;
-  EXPECT_TRUE(player.start(
-      {kPlayer, flight, "--pty", setup.pty(), "--edges", setup.edges(), "--start-delay-ms", "300"},
-      setup.dir + "/play.log"));
+  std::vector<std::string> player_args = {
+      kPlayer, flight, "--pty", setup.pty(), "--edges", setup.edges(), "--start-delay-ms", "300"};
+  player_args.insert(player_args.end(), player_extra.begin(), player_extra.end());
+  EXPECT_TRUE(player.start(player_args, setup.dir + "/play.log"));
   EXPECT_TRUE(player.wait_for(120.0));
   EXPECT_EQ(player.exit_code(), 0) << slurp(setup.dir + "/play.log");
   usleep(300'000);
@@ -185,6 +190,53 @@ TEST(GeorefdBatching, BatchedReadsGiveThePromptEoAsPromptlyWithFewerReads) {
   ASSERT_NE(at, std::string::npos);
   const std::size_t p99 = b.daemon_log.find("p99 ", at);
   EXPECT_LT(std::stod(b.daemon_log.substr(p99 + 4)), 5000.0) << b.daemon_log.substr(at, 60);
+}
+
+// A stream faster than a tty's 4 KiB line buffer per batch (docs/georefd.md, "More than 4 KiB in
+// a batch"): INSPVAX at 500 Hz on a 921600 baud line, 79 kB/s, 7.9 kB per 100 ms batch. A read
+// returns at most 4095 bytes from a tty; when the drain took such a read for a short one it left
+// the rest in the pty, whose writer then blocked: the player fell 8.6 s behind, PPS edges were
+// paired with the wrong seconds and every EO was 70 km off (flagged clock-holdover). Now the
+// drain reads on until a read comes back short.
+TEST(GeorefdBatching, AStreamFasterThanTheLineBufferIsDrainedInTime) {
+  const std::string dir = fresh_dir("batching-fast");
+  ASSERT_TRUE(simulate(dir, 20.0,
+                       {"--pulse-interval-s", "0.5", "--nav-rate-hz", "500", "--baud", "921600"}))
+      << slurp(dir + "/simstream.log");
+  DaemonSetup setup;
+  setup.dir = dir + "/run";
+  std::filesystem::create_directories(setup.dir + "/rec");
+  setup.receiver_extra = "read_batch_ms = 100\n";
+  const std::string report = setup.dir + "/play.json";
+  const BatchRun r = play(setup, dir + "/sim/flight.grec", {"--report", report});
+
+  // The player kept its schedule: the pty never held it back (it blocks when the daemon lags).
+  nlohmann::json played;
+  std::ifstream(report) >> played;
+  const double p99_ms = played["timing_bytes"]["p99_ns"].get<double>() * 1e-6;
+  std::printf("player's writes late by p99 %.3f ms; %ld line-buffer refills\n", p99_ms,
+              last_status(r.daemon_log, "line-buffer refills"));
+  EXPECT_LT(p99_ms, 20.0) << r.daemon_log;
+  // Every byte was read, and every exposure has its EO; those on the locked clock are the truth.
+  EXPECT_EQ(last_status(r.daemon_log, "bytes"), played["bytes_written"].get<long>())
+      << r.daemon_log;
+  const Table truth = Table::read(dir + "/sim/truth.csv");
+  const Table eo = Table::read(setup.eo_path());
+  ASSERT_EQ(eo.rows.size(), truth.rows.size()) << r.daemon_log;
+  Table locked = eo;
+  locked.rows.clear();
+  for (std::size_t i = 0; i < eo.rows.size(); ++i) {
+    EXPECT_FALSE(eo.at(i, "lat_deg").empty()) << "EO " << i << " has no pose";
+    if (eo.at(i, "clock_status") == "locked" && eo.at(i, "flags").empty()) {
+      locked.rows.push_back(eo.rows[i]);
+    }
+  }
+  // The clock locks 16 PPS edges after the first: the last ~4 s of the 20 s, 8 exposures.
+  EXPECT_GE(locked.rows.size(), 6u) << r.daemon_log;
+  const TruthComparison c = compare_with_truth(locked, truth);
+  EXPECT_EQ(c.compared, locked.rows.size());
+  EXPECT_LT(c.worst_position_m, 1e-3);
+  EXPECT_LT(c.worst_attitude_mgon, 0.1);
 }
 
 }  // namespace

@@ -84,7 +84,10 @@ sim::StreamPlan simstream_stream_plan(const SimstreamOptions& o) {
   if (!(o.pulse_interval_s > 0.0)) throw std::invalid_argument("--pulse-interval-s: must be > 0");
   if (!(o.camera_delay_ms >= 0.0) || !(o.exposure_ms >= 0.0))
     throw std::invalid_argument("--camera-delay-ms, --exposure-ms: must be >= 0");
+  if (o.baud < 9600 || o.baud > 4'000'000)
+    throw std::invalid_argument("--baud " + std::to_string(o.baud) + ": expected 9600..4000000");
   plan.nav_rate_hz = o.nav_rate_hz;
+  plan.baud = o.baud;
   plan.begin_s = o.begin_s;
   plan.end_s = o.begin_s + o.duration_s;
   plan.pulse_interval_ns = std::llround(o.pulse_interval_s * 1e9);

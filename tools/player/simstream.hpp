@@ -19,8 +19,9 @@ namespace georef::tools::player {
 struct SimstreamOptions {
   std::string protocol = "novatel";  ///< novatel | applanix
   int nav_rate_hz = 200;
-  double begin_s = 0.0;      ///< since the flight's start
-  double duration_s = 60.0;  ///< of the span streamed
+  std::uint32_t baud = 460'800;  ///< the receiver's serial line (10 bits a byte); 9600..4000000
+  double begin_s = 0.0;          ///< since the flight's start
+  double duration_s = 60.0;      ///< of the span streamed
   double pulse_interval_s = 2.0;
   double camera_delay_ms = 2.0;
   double exposure_ms = 3.0;

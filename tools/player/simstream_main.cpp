@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--nav-rate-hz", o.nav_rate_hz, "navigation rate (must divide 1000)")
       ->capture_default_str();
+  app.add_option("--baud", o.baud, "the receiver's serial line, bits/s (10 bits a byte)")
+      ->capture_default_str();
   app.add_option("--begin-s", o.begin_s, "start of the span, s after the flight's start")
       ->capture_default_str();
   app.add_option("--duration-s", o.duration_s, "length of the span, s")->capture_default_str();
