@@ -119,6 +119,7 @@ struct Daemon::State final : core::EoSink {
     std::string path;
     bool camera = false;
     bool pps = false;
+    [[nodiscard]] bool pps_only() const { return pps && !camera; }
   };
   FifoInput fifos[2];
   std::size_t fifo_count = 0;
@@ -309,6 +310,21 @@ struct Daemon::State final : core::EoSink {
     }
     batching.backlog = true;  // 16 full buffers: there is probably more
     return last_read_ns;
+  }
+
+  /// A batch-mode drain: first the PPS edges that waited for it (see run(); before the bytes,
+  /// as if each edge had been read when it came, ahead of the bytes read after it), then the
+  /// port.
+  void drain(std::int64_t turn) {
+    if (config.pps.kind == EdgeInputKind::kGpio) service_pps_gpio();
+    if (config.pps.kind == EdgeInputKind::kKernelPps && turn >= next_kernel_pps_ns) {
+      service_pps_kernel();
+      next_kernel_pps_ns = turn + kKernelPpsServiceNs;
+    }
+    for (std::size_t i = 0; i < fifo_count; ++i) {
+      if (fifos[i].pps_only()) service_fifo(fifos[i]);
+    }
+    service_receiver();
   }
 
   /// Whether this loop turn reads the port promptly (see SerialMode).
@@ -660,10 +676,18 @@ int Daemon::run() {
     const bool quiet = now < quiet_until;
     if (quiet) ++s.batching.quiet_waits;
     fds[kReceiver].fd = prompt && !quiet ? receiver_fd : -1;
+    // In batch mode the PPS edges wait for the next drain instead of waking the loop each
+    // second: they carry their own stamps (the kernel's, the FIFO line's), so reading them up to
+    // a batch late changes nothing, and PPS pairing allows for the late read (docs/georefd.md).
+    const bool pps_at_drains = !prompt && receiver_fd >= 0;
     if (s.config.camera.kind == EdgeInputKind::kGpio) fds[kCamera].fd = s.camera_gpio.poll_fd();
-    if (s.config.pps.kind == EdgeInputKind::kGpio) fds[kPps].fd = s.pps_gpio.poll_fd();
+    if (s.config.pps.kind == EdgeInputKind::kGpio && !pps_at_drains) {
+      fds[kPps].fd = s.pps_gpio.poll_fd();
+    }
     for (std::size_t i = 0; i < s.fifo_count; ++i) {
-      fds[kFifo0 + i].fd = s.fifos[i].fifo.stream().poll_fd();
+      if (!(pps_at_drains && s.fifos[i].pps_only())) {
+        fds[kFifo0 + i].fd = s.fifos[i].fifo.stream().poll_fd();
+      }
     }
     fds[kFeed].fd = s.feed.listen_fd();
 
@@ -697,7 +721,9 @@ int Daemon::run() {
       wake = std::min(wake, now + s.config.recorder_flush_interval_ns);
     }
     wake = std::min(wake, s.next_status_ns);
-    if (s.config.pps.kind == EdgeInputKind::kKernelPps) wake = std::min(wake, s.next_kernel_pps_ns);
+    if (s.config.pps.kind == EdgeInputKind::kKernelPps && !pps_at_drains) {
+      wake = std::min(wake, s.next_kernel_pps_ns);
+    }
     if (s.watchdog_period_ns > 0) wake = std::min(wake, s.next_watchdog_ns);
     const std::int64_t wait_ns = std::clamp<std::int64_t>(wake - now, 0, 1'000'000'000);
     timespec timeout{static_cast<time_t>(wait_ns / 1'000'000'000),
@@ -729,15 +755,15 @@ int Daemon::run() {
       // be there; from now on the reads are prompt), else the batch timer does.
       if (s.pipeline.counters().camera_edges != camera_edges_before) {
         ++s.batching.edge_drains;
-        s.service_receiver();
+        s.drain(turn);
       } else if (turn >= s.batching.next_drain_ns) {
         ++s.batching.batch_drains;
-        s.service_receiver();
+        s.drain(turn);
       } else if (ready > 0 && turn >= s.batching.next_drain_ns - s.batching.batch_ns / 2) {
-        // Awake anyway (a PPS edge, a signal, ...) and more than half a batch since the last
-        // drain: one read now instead of a wake-up of its own soon.
+        // Awake anyway (a signal, a FIFO's writer, ...) and more than half a batch since the
+        // last drain: one read now instead of a wake-up of its own soon.
         ++s.batching.early_drains;
-        s.service_receiver();
+        s.drain(turn);
       }
     }
     if (fds[kFeed].revents != 0) s.feed.accept_clients();

@@ -462,7 +462,7 @@ void read_recorder(const Reader& r, DaemonConfig& c) {
     r.fail(r.node(t, "prefix"), "recorder.prefix", "a non-empty file-name prefix without '/'");
   }
   c.recorder_flush_interval_ns =
-      ms_to_ns(r.number(t, "recorder", "flush_interval_ms", 500.0, 10.0, 10000.0));
+      ms_to_ns(r.number(t, "recorder", "flush_interval_ms", 1000.0, 10.0, 10000.0));
   c.recorder_fsync = r.flag(t, "recorder", "fsync", true);
 }
 

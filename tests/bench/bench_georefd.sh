@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # georefd's cost and latency on a simulated flight played at real rate through a pty
-# (docs/performance.md): 200 Hz NovAtel INSPVAX + 1 exposure per second, host edges with PPS.
+# (docs/performance.md): 200 Hz NovAtel INSPVAX + 1 exposure per second, host edges with PPS
+# (camera and PPS each on a FIFO of its own, as they are on GPIO lines).
 #  1. CPU share of one core and EO latency (p50/p99) of the release build over SECONDS of flight,
 #     from georefd's own status line (CLOCK_PROCESS_CPUTIME_ID; latency from the read of the
 #     bytes that completed the bracket to the EO record written and sent).
@@ -13,7 +14,9 @@
 # Usage: tests/bench/bench_georefd.sh [BUILD_DIR] [SECONDS]   (default build/release, 60)
 # Environment: GEOREFD=path runs another georefd binary (e.g. a copy of an older build) with
 # BUILD_DIR's player; GEOREFD_BENCH_TOML="key = value" lines are appended to [receiver] (e.g.
-# "read_batch_ms = 0" for the prompt reads); GEOREFD_BENCH_CALLGRIND=0 skips step 3.
+# "read_batch_ms = 0" for the prompt reads), GEOREFD_BENCH_RECORDER_TOML to [recorder] (e.g.
+# "fsync = false"); GEOREFD_BENCH_STRACE=0 skips step 2,
+# GEOREFD_BENCH_CALLGRIND=0 step 3.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 build=${1:-build/release}
@@ -36,12 +39,12 @@ protocol = "novatel"
 ${GEOREFD_BENCH_TOML:-}
 [camera]
 source = "edge-fifo"
-fifo = "$work/edges.fifo"
+fifo = "$work/camera.fifo"
 delay_ms = 2
 exposure_ms = 3
 [pps]
 source = "edge-fifo"
-fifo = "$work/edges.fifo"
+fifo = "$work/pps.fifo"
 fifo_line = 1
 [frame]
 origin_lat_deg = 45.2
@@ -51,6 +54,7 @@ eo_log = "$work/$1.csv"
 status_interval_s = 0
 [recorder]
 directory = "$work/rec"
+${GEOREFD_BENCH_RECORDER_TOML:-}
 TOML
 }
 
@@ -60,7 +64,7 @@ play_with() {  # $1: flight dir, $2...: the daemon command line
   "$@" > "$work/daemon.log" 2>&1 &
   local daemon=$!
   "$build/tools/player/georef-play" "$flight/flight.grec" --pty "$work/nav.pty" \
-    --edges "$work/edges.fifo" --start-delay-ms 1500 > "$work/play.log" 2>&1
+    --line-fifo 0="$work/camera.fifo" --line-fifo 1="$work/pps.fifo" --start-delay-ms 1500 > "$work/play.log" 2>&1
   sleep 0.5
   # The daemon itself, also when it runs under strace (its child then).
   kill -TERM "$(pgrep -P "$daemon" || echo "$daemon")"
@@ -89,7 +93,9 @@ if [ -x "$build/tests/bench_wakeup_floor" ]; then
   "$build/tests/bench_wakeup_floor" 5 10 20 --seconds 10
 fi
 
-if command -v strace > /dev/null; then
+if [ "${GEOREFD_BENCH_STRACE:-1}" = 0 ]; then
+  echo "strace and the wake-up floor skipped (GEOREFD_BENCH_STRACE=0)"
+elif command -v strace > /dev/null; then
   echo "== system calls per second the daemon ran (strace -c -f, 20 s flight)"
   flight 20
   config st

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
@@ -77,6 +78,29 @@ TEST(Crc32c, PublishedCheckValues) {
   EXPECT_EQ(crc32c(nullptr, 0), 0u);
   // Continuing equals one pass.
   EXPECT_EQ(crc32c_update(crc32c(check, 4), check + 4, 5), 0xE3069283u);
+}
+
+// The CPU's instruction (where crc32c_update uses it) against the table, byte by byte: every
+// length up to 300 at every alignment, continued at every split, on pseudo-random bytes.
+TEST(Crc32c, InstructionMatchesTheTableAtEveryLengthAndAlignment) {
+  std::printf("crc32c_update uses the CPU's instruction: %s\n",
+              crc32c_uses_cpu_instruction() ? "yes" : "no");
+  std::vector<std::uint8_t> bytes(320);
+  std::uint32_t x = 12345;
+  for (auto& b : bytes) {
+    x = x * 1664525u + 1013904223u;
+    b = static_cast<std::uint8_t>(x >> 24);
+  }
+  EXPECT_EQ(crc32c_update_bytewise(0, "123456789", 9), 0xE3069283u);
+  for (std::size_t offset = 0; offset < 8; ++offset) {
+    for (std::size_t length = 0; length <= 300; ++length) {
+      const std::uint8_t* p = bytes.data() + offset;
+      const std::uint32_t expected = crc32c_update_bytewise(0, p, length);
+      ASSERT_EQ(crc32c(p, length), expected) << "offset " << offset << " length " << length;
+      const std::size_t split = length / 3;
+      ASSERT_EQ(crc32c_update(crc32c(p, split), p + split, length - split), expected);
+    }
+  }
 }
 
 TEST(RecordingFormat, DefaultsFlushWithinOneSecond) {

@@ -336,7 +336,7 @@ class Pty {
   // away (as udev removes a by-id link). Returns the bytes left unread in the slave's queue, which
   // the hang-up discards.
   std::int64_t unplug() {
-    const std::int64_t unread = this->unread();
+    const std::int64_t unread = take_unread();
     remove_link();  // first: a reader woken by the hang-up must not find the old slave
     close_pair();
     return unread;
@@ -355,6 +355,25 @@ class Pty {
     int unread = 0;
     if (::ioctl(keeper_, FIONREAD, &unread) != 0) return -1;
     return unread;
+  }
+
+  // What the reader has not read, taken out and counted just before a hang-up discards it:
+  // FIONREAD sees only the line discipline's 4 KiB, and a reader that drains seldom (georefd's
+  // batches) leaves more behind it in the pty's buffer, which moves on only as reads make room.
+  // A reader reading at the same time takes some; each byte is counted once, by who reads it.
+  std::int64_t take_unread() {
+    if (keeper_ < 0) return -1;
+    std::int64_t taken = 0;
+    std::uint8_t buf[4096];
+    for (;;) {
+      const ssize_t n = ::read(keeper_, buf, sizeof buf);
+      if (n > 0) {
+        taken += n;
+        continue;
+      }
+      pollfd p{keeper_, POLLIN, 0};  // waits for the buffer work: what is left comes in
+      if (::poll(&p, 1, 0) <= 0 || (p.revents & POLLIN) == 0) return taken;
+    }
   }
 
   void close_pair() {
@@ -719,7 +738,7 @@ int play(const Options& o) {
       sleep_until(mono_now() + kNsPerMs);
   }
   if (g_stop == 0 && o.hold_ms > 0) sleep_until(mono_now() + std::llround(o.hold_ms * 1e6));
-  const std::int64_t unread_at_end = pty ? pty->unread() : -1;
+  const std::int64_t unread_at_end = pty ? pty->take_unread() : -1;
   const std::int64_t end = mono_now();
   cleanup();
 

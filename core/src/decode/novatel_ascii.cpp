@@ -178,8 +178,16 @@ NovatelDecoderBase::ScanResult NovatelAsciiDecoder::scan(const std::uint8_t* p, 
     if (p[0] == '\n') return {Scan::kTrailer, 1};
   }
   if (p[0] != '#' && p[0] != '%') {
-    std::size_t run = 1;  // up to the next possible start
-    while (run < n && p[run] != '#' && p[run] != '%') ++run;
+    // Up to the next possible start, by memchr (vectorised by the C library): on a mixed port
+    // the binary logs are foreign bytes here, 32 kB a second at 200 Hz INSPVAX, and a loop over
+    // them was a sixth of georefd's instructions (docs/performance.md).
+    const void* hash = std::memchr(p + 1, '#', n - 1);
+    const std::size_t to_hash =
+        hash != nullptr ? static_cast<std::size_t>(static_cast<const std::uint8_t*>(hash) - p) : n;
+    const void* percent = std::memchr(p + 1, '%', to_hash - 1);
+    const std::size_t run =
+        percent != nullptr ? static_cast<std::size_t>(static_cast<const std::uint8_t*>(percent) - p)
+                           : to_hash;
     return {Scan::kNotStart, run};
   }
   // Find the '*': every character before it must be printable.

@@ -39,8 +39,9 @@ struct EdgeInputConfig {
 
 enum class EoFormat : std::uint8_t { kCsv, kJsonLines };
 
-/// The default of [receiver] read_batch_ms (docs/performance.md, "georefd": what it saves).
-inline constexpr std::int64_t kDefaultReadBatchNs = 100'000'000;
+/// The default of [receiver] read_batch_ms (docs/performance.md, "georefd": what it saves; 200 ms
+/// rather than 100 since a drain reads on past a full tty line buffer).
+inline constexpr std::int64_t kDefaultReadBatchNs = 200'000'000;
 
 struct DaemonConfig {
   std::string source_path;       ///< the configuration file (for messages and the recording)
@@ -74,7 +75,7 @@ struct DaemonConfig {
   bool recorder_enabled = true;
   std::string recording_dir;
   std::string recording_prefix = "flight";
-  std::int64_t recorder_flush_interval_ns = 500'000'000;
+  std::int64_t recorder_flush_interval_ns = 1'000'000'000;
   bool recorder_fsync = true;
 
   // [realtime]

@@ -91,6 +91,12 @@ std::uint32_t crc32c_update(std::uint32_t crc, const void* data, std::size_t len
 inline std::uint32_t crc32c(const void* data, std::size_t length) noexcept {
   return crc32c_update(0, data, length);
 }
+/// The same from a table, a byte at a time: the reference that crc32c_update() matches, and what
+/// it runs where the CPU has no CRC-32C instruction (x86-64 without SSE4.2, ARMv8 without CRC).
+std::uint32_t crc32c_update_bytewise(std::uint32_t crc, const void* data,
+                                     std::size_t length) noexcept;
+/// Whether crc32c_update() runs the CPU's instruction (SSE4.2 crc32, ARMv8 crc32c*).
+bool crc32c_uses_cpu_instruction() noexcept;
 
 // --- Little-endian helpers (shared by writer and reader) ----------------------------------------
 
