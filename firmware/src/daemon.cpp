@@ -312,15 +312,11 @@ struct Daemon::State final : core::EoSink {
     return last_read_ns;
   }
 
-  /// A batch-mode drain: first the PPS edges that waited for it (see run(); before the bytes,
-  /// as if each edge had been read when it came, ahead of the bytes read after it), then the
-  /// port.
-  void drain(std::int64_t turn) {
+  /// A batch-mode drain: first the PPS edges that waited for it (see run()), then the port; an
+  /// edge goes in ahead of the bytes of its batch, as a camera edge does at its drain. (A kernel
+  /// PPS device is fetched at every loop turn anyway, a drain's included.)
+  void drain() {
     if (config.pps.kind == EdgeInputKind::kGpio) service_pps_gpio();
-    if (config.pps.kind == EdgeInputKind::kKernelPps && turn >= next_kernel_pps_ns) {
-      service_pps_kernel();
-      next_kernel_pps_ns = turn + kKernelPpsServiceNs;
-    }
     for (std::size_t i = 0; i < fifo_count; ++i) {
       if (fifos[i].pps_only()) service_fifo(fifos[i]);
     }
@@ -755,15 +751,15 @@ int Daemon::run() {
       // be there; from now on the reads are prompt), else the batch timer does.
       if (s.pipeline.counters().camera_edges != camera_edges_before) {
         ++s.batching.edge_drains;
-        s.drain(turn);
+        s.drain();
       } else if (turn >= s.batching.next_drain_ns) {
         ++s.batching.batch_drains;
-        s.drain(turn);
+        s.drain();
       } else if (ready > 0 && turn >= s.batching.next_drain_ns - s.batching.batch_ns / 2) {
         // Awake anyway (a signal, a FIFO's writer, ...) and more than half a batch since the
         // last drain: one read now instead of a wake-up of its own soon.
         ++s.batching.early_drains;
-        s.drain(turn);
+        s.drain();
       }
     }
     if (fds[kFeed].revents != 0) s.feed.accept_clients();
