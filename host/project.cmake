@@ -1,7 +1,7 @@
-# georef_host_project: the calibration project folder (docs/project-folder.md): CSV tables, reading
-# and validating camera.json / nav.csv / image_points.csv / ground_points.csv, selections of the
-# block, atomic writers of the results (calibration.json, eo.csv, checkpoints.csv, summary.json)
-# and the calibration-flight simulator (`georef simulate`).
+# georef_host_tables (CSV tables, atomic writes) and georef_host_project: the calibration project
+# folder (docs/project-folder.md): reading and validating camera.json / nav.csv / image_points.csv /
+# ground_points.csv, selections of the block, atomic writers of the results (calibration.json,
+# eo.csv, checkpoints.csv, summary.json) and the calibration-flight simulator (`georef simulate`).
 find_package(nlohmann_json 3 REQUIRED)
 # georef_host_tables: the CSV tables and atomic writes alone, for the tools that read or write
 # tables but calibrate nothing (`georef replay`, the sample tools); built in every host build.
