@@ -14,7 +14,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <fstream>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -211,8 +210,7 @@ TEST(GeorefdBatching, AStreamFasterThanTheLineBufferIsDrainedInTime) {
   const BatchRun r = play(setup, dir + "/sim/flight.grec", {"--report", report});
 
   // The player kept its schedule: the pty never held it back (it blocks when the daemon lags).
-  nlohmann::json played;
-  std::ifstream(report) >> played;
+  const nlohmann::json played = nlohmann::json::parse(slurp(report));
   const double p99_ms = played["timing_bytes"]["p99_ns"].get<double>() * 1e-6;
   std::printf("player's writes late by p99 %.3f ms; %ld line-buffer refills\n", p99_ms,
               last_status(r.daemon_log, "line-buffer refills"));
