@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -58,6 +59,29 @@ Eigen::VectorXd residuals(const gt::Block& b, const std::vector<Prior>& priors,
   return r;
 }
 
+// Solution::image_cross_redundancy against the dense Q_vv P (whitened, I - J Q J^T): one block
+// per pair of rays of a point, each equal to the dense off-diagonal block of the two.
+void expect_cross_redundancy(const gb::Solution& s, const gb::Problem& problem,
+                             const Eigen::MatrixXd& redundancy_matrix, double tolerance) {
+  const auto& obs = problem.image_observations();
+  std::vector<std::size_t> rays(problem.point_count(), 0);
+  for (const gb::ImageObservation& o : obs) ++rays[o.point];
+  std::size_t pairs = 0;
+  for (std::size_t k : rays) pairs += k * (k - 1) / 2;
+  ASSERT_EQ(s.image_cross_redundancy.size(), pairs);
+  double largest = 0.0;
+  for (const gb::Solution::CrossRedundancy& c : s.image_cross_redundancy) {
+    ASSERT_LT(c.a, c.b);
+    ASSERT_EQ(obs[c.a].point, obs[c.b].point);
+    const Eigen::Matrix2d expected = redundancy_matrix.block<2, 2>(
+        2 * static_cast<Eigen::Index>(c.a), 2 * static_cast<Eigen::Index>(c.b));
+    EXPECT_LT((c.R_ab - expected).norm(), tolerance) << "observations " << c.a << ", " << c.b;
+    largest = std::max(largest, expected.cwiseAbs().maxCoeff());
+  }
+  // The blocks are not all trivially small: rays of one point are correlated through it.
+  EXPECT_GT(largest, 0.1);
+}
+
 }  // namespace
 
 // The library eliminates the points, factorises the reduced camera system and inverts it
@@ -87,6 +111,7 @@ TEST(BundleCovariance, MatchesDenseInverseOfFullNormalMatrix) {
   }
   gb::Options options;
   options.keep_factor = true;
+  options.compute_cross_redundancy = true;
   const gb::Solution s = gb::solve(problem, options);
   ASSERT_EQ(s.termination, gb::Termination::kConverged) << s.message;
   ASSERT_TRUE(s.pose_functional_covariance);
@@ -146,6 +171,7 @@ TEST(BundleCovariance, MatchesDenseInverseOfFullNormalMatrix) {
     EXPECT_LT((s.image_redundancy_matrix[a] - redundancy_matrix.block<2, 2>(r2, r2)).norm(), 1e-6)
         << "image observation " << a;
   }
+  expect_cross_redundancy(s, problem, redundancy_matrix, 1e-6);
   const Eigen::VectorXd red = redundancy_matrix.diagonal();
   EXPECT_NEAR(red.sum(), static_cast<double>(s.redundancy),
               1e-6 * static_cast<double>(s.redundancy));
@@ -197,7 +223,9 @@ TEST(BundleCovariance, SelfCalibrationMatchesDenseInverse) {
     problem.add_pose_prior(b.image_names[i], b.truth_poses[i],
                            sigma.cwiseAbs2().asDiagonal().toDenseMatrix());
   }
-  const gb::Solution s = gb::solve(problem);
+  gb::Options options;
+  options.compute_cross_redundancy = true;
+  const gb::Solution s = gb::solve(problem, options);
   ASSERT_EQ(s.termination, gb::Termination::kConverged) << s.message;
   ASSERT_TRUE(s.interior.has_value());
   const std::size_t n = b.truth_poses.size(), m = b.truth_points.size();
@@ -247,6 +275,7 @@ TEST(BundleCovariance, SelfCalibrationMatchesDenseInverse) {
         << "image observation " << a;
     total += s.image_redundancy[a].sum();
   }
+  expect_cross_redundancy(s, problem, redundancy_matrix, 1e-5);
   for (const Eigen::Vector3d& r : s.control_redundancy) total += r.sum();
   for (const gb::Vector6d& r : s.pose_prior_redundancy) total += r.sum();
   EXPECT_NEAR(total, static_cast<double>(s.redundancy), 1e-5 * static_cast<double>(s.redundancy));

@@ -27,6 +27,7 @@
 #include <set>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include <unistd.h>
 
@@ -68,6 +69,7 @@ struct Score {
   std::size_t false_rejections = 0;
   double expected_false = 0.0;  // sum over the good ones of 1 - (1 - alpha)^(testable components)
   double seconds = 0.0;
+  std::size_t inseparable = 0;  // rejections of a ray inseparable from another
 };
 
 Score score(const hp::Simulation& sim, const hc::AtResult& first, const hc::SnoopingResult& r,
@@ -157,6 +159,15 @@ Score score(const hp::Simulation& sim, const hc::AtResult& first, const hc::Snoo
   }
   for (const hc::Rejection& x : r.rejections) {
     if (x.kind == hc::SnoopedKind::control_point) ++s.false_rejections;
+    if (x.inseparable_from.empty()) continue;
+    ++s.inseparable;
+    if (verbose) {
+      const bool primary_blunder = blunders.count({x.inseparable_from, x.point}) != 0;
+      const bool this_blunder = blunders.count({x.image, x.point}) != 0;
+      std::printf("  inseparable %s/%s from %s: rho %.4f, blunder in %s\n", x.image.c_str(),
+                  x.point.c_str(), x.inseparable_from.c_str(), x.correlation,
+                  this_blunder ? "this ray" : (primary_blunder ? "the other" : "neither"));
+    }
   }
   return s;
 }
@@ -337,11 +348,23 @@ TEST(DataSnooping, FindsImageBlunders) {
   EXPECT_EQ(run.result.project.image_points.size(),
             p.image_points.size() - run.result.rejected_image_points);
   // Every rejection was above the critical value when it was made (its chi2 p-value below
-  // alpha, its equivalent w above 3.29), and tested (r >= 0.05).
+  // alpha, its equivalent w above 3.29), and tested (r >= 0.05); a ray rejected as inseparable
+  // from another went with that one's rejection, in the same round.
   int last_iteration = 0;
   const double alpha = hc::alpha_of_critical_w(o.critical_w);
   for (const hc::Rejection& x : run.result.rejections) {
     EXPECT_EQ(x.test, "joint");
+    if (!x.inseparable_from.empty()) {
+      EXPECT_GE(x.correlation, o.inseparable_correlation);
+      EXPECT_LE(x.correlation, 1.0);
+      EXPECT_TRUE(std::any_of(run.result.rejections.begin(), run.result.rejections.end(),
+                              [&](const hc::Rejection& y) {
+                                return y.image == x.inseparable_from && y.point == x.point &&
+                                       y.iteration == x.iteration && y.inseparable_from.empty();
+                              }))
+          << x.image << "/" << x.point;
+      continue;
+    }
     EXPECT_GT(x.w_equivalent, o.critical_w) << x.image << "/" << x.point;
     EXPECT_LT(x.p_value, alpha) << x.image << "/" << x.point;
     EXPECT_GT(x.statistic, hc::chi2_critical(alpha, x.dof)) << x.image << "/" << x.point;
@@ -374,9 +397,82 @@ TEST(DataSnooping, BatchingAgreesWithOneAtATime) {
   std::printf("batched %d iterations, one at a time %d; %zu decisions differ\n",
               a.result.iterations, b.result.iterations, differ);
   EXPECT_LE(differ, 2u);
-  // Each rejection of one-at-a-time is the largest |w| of its iteration, one per iteration.
-  for (std::size_t k = 0; k < b.result.rejections.size(); ++k) {
-    EXPECT_EQ(b.result.rejections[k].iteration, static_cast<int>(k) + 1);
+  // Each rejection of one-at-a-time is the largest |w| of its iteration, one per iteration (and
+  // the rays inseparable from it).
+  int iteration = 0;
+  for (const hc::Rejection& x : b.result.rejections) {
+    if (!x.inseparable_from.empty()) {
+      EXPECT_EQ(x.iteration, iteration);
+      continue;
+    }
+    EXPECT_EQ(x.iteration, ++iteration);
+  }
+}
+
+// A blunder in a two-ray point: the point's four photo coordinates determine its three
+// coordinates with one redundant direction (the parallax across the base), so both rays'
+// residuals are that one number (up to the small part the poses take): the test statistics of
+// the two rays are equal and rejecting the larger picks the blunder half of the time. The pair is
+// rejected together (rho ~ 1); without the rule one ray goes and the blunder's ray leaves the AT
+// with its point (a one-ray point), or stays if it was the partner's.
+TEST(DataSnooping, TwoRayPointRaysAreRejectedTogether) {
+  hp::Project p = project_from_simulation(pavia(7, 0.0));
+  const hc::AtResult first = hc::run_at(p);
+  const gb::Problem& fp = first.at.problem;
+  std::map<std::string, std::vector<std::string>> rays;  // point -> images, in the first AT
+  for (const gb::ImageObservation& ob : fp.image_observations()) {
+    rays[fp.point_name(ob.point)].push_back(fp.image_name(ob.image));
+  }
+  std::set<std::string> control;
+  for (const gb::ControlObservation& c : fp.control_points())
+    control.insert(fp.point_name(c.point));
+  std::string point;
+  for (const auto& [name, images] : rays) {
+    if (images.size() == 2 && control.count(name) == 0) {
+      point = name;
+      break;
+    }
+  }
+  ASSERT_FALSE(point.empty()) << "no two-ray tie point in the block";
+  const std::string blundered = rays[point][0], partner = rays[point][1];
+  // 60 um in x and y: whatever the base direction, its testable part is ~42 um (~8 sigma).
+  const std::size_t pj = p.point_index.at(point);
+  for (hp::ImagePoint& ip : p.image_points) {
+    if (ip.point == pj && p.images[ip.image].id == blundered) {
+      ip.x_mm += 0.060;
+      ip.y_mm += 0.060;
+    }
+  }
+  const auto rejected = [&](const hc::SnoopingResult& r, const std::string& image) {
+    return std::find_if(r.rejections.begin(), r.rejections.end(), [&](const hc::Rejection& x) {
+      return x.image == image && x.point == point;
+    });
+  };
+  const hc::SnoopingResult together = hc::snoop(p);
+  const auto a = rejected(together, blundered), b = rejected(together, partner);
+  ASSERT_NE(a, together.rejections.end());
+  ASSERT_NE(b, together.rejections.end());
+  EXPECT_EQ(a->iteration, b->iteration);
+  // One of them is the round's rejection, the other went with it.
+  const hc::Rejection& primary = a->inseparable_from.empty() ? *a : *b;
+  const hc::Rejection& second = a->inseparable_from.empty() ? *b : *a;
+  EXPECT_TRUE(primary.inseparable_from.empty());
+  EXPECT_EQ(second.inseparable_from, primary.image);
+  EXPECT_GT(second.correlation, 0.99);
+  EXPECT_GT(primary.w_equivalent, 6.0);
+  EXPECT_EQ(primary.dof, 1);  // the along-base direction is untestable
+  EXPECT_EQ(second.dof, 1);
+  // Its statistic is the same to the pose's share: within a few per cent.
+  EXPECT_NEAR(second.statistic, primary.statistic, 0.05 * primary.statistic);
+
+  hc::SnoopingOptions single;
+  single.inseparable_correlation = 2.0;  // never
+  const hc::SnoopingResult alone = hc::snoop(p, {}, {}, single);
+  const bool blunder_ray = rejected(alone, blundered) != alone.rejections.end();
+  const bool partner_ray = rejected(alone, partner) != alone.rejections.end();
+  EXPECT_NE(blunder_ray, partner_ray);  // exactly one of the two
+  for (const gb::ImageObservation& ob : alone.at.at.problem.image_observations()) {
+    EXPECT_NE(alone.at.at.problem.point_name(ob.point), point);  // the point is gone
   }
 }
 
@@ -479,6 +575,9 @@ TEST(DataSnooping, InvalidOptionsAndFiles) {
   o = {};
   o.max_iterations = 0;
   EXPECT_EQ(message(o), "data snooping: max_iterations: expected >= 1, got 0");
+  o = {};
+  o.inseparable_correlation = 0.0;
+  EXPECT_EQ(message(o), "data snooping: inseparable_correlation: expected > 0 (> 1: never), got 0");
 
   // rejected.csv / untestable.csv: the header and one row per entry, readable as a CSV table.
   const std::filesystem::path dir =
@@ -511,6 +610,8 @@ TEST(DataSnooping, InvalidOptionsAndFiles) {
   a.statistic = 31.5;
   a.p_value = std::exp(-31.5 / 2);
   a.w_equivalent = 5.03;
+  a.inseparable_from = "13";
+  a.correlation = 0.9987;
   hc::write_rejected_csv(dir / "rejected.csv", {a, b});
   const hp::CsvTable t = hp::CsvTable::read((dir / "rejected.csv").string());
   ASSERT_EQ(t.rows(), 2u);
@@ -532,6 +633,10 @@ TEST(DataSnooping, InvalidOptionsAndFiles) {
   EXPECT_NEAR(t.number(0, t.column("p_value")), std::exp(-31.5 / 2), 1e-9);
   EXPECT_DOUBLE_EQ(t.number(1, t.column("p_value")), 1.2e-35);
   EXPECT_DOUBLE_EQ(t.number(1, t.column("w_equivalent")), 12.5);
+  EXPECT_EQ(t.text(0, t.column("inseparable_from")), "13");
+  EXPECT_DOUBLE_EQ(t.number(0, t.column("correlation")), 0.9987);
+  EXPECT_EQ(t.text(1, t.column("inseparable_from")), "");
+  EXPECT_EQ(t.text(1, t.column("correlation")), "");
   hc::write_untestable_csv(dir / "untestable.csv",
                            {{hc::SnoopedKind::image_point, "12", "T0002", 'x', 0.001}});
   const hp::CsvTable u = hp::CsvTable::read((dir / "untestable.csv").string());
@@ -554,6 +659,9 @@ TEST(DataSnooping, DISABLED_ManySeeds) {
     o.critical_w = hc::critical_w_of_alpha(std::atof(a));
   }
   if (const char* j = std::getenv("GEOREF_SNOOP_JOINT")) o.joint = std::atoi(j) != 0;
+  if (const char* c = std::getenv("GEOREF_SNOOP_INSEPARABLE")) {
+    o.inseparable_correlation = std::atof(c);
+  }
   Score total;
   int iterations = 0;
   for (int seed = 1; seed <= n; ++seed) {
@@ -566,17 +674,19 @@ TEST(DataSnooping, DISABLED_ManySeeds) {
     total.false_rejections += run.score.false_rejections;
     total.expected_false += run.score.expected_false;
     total.seconds += run.score.seconds;
+    total.inseparable += run.score.inseparable;
     iterations += run.result.iterations;
   }
   std::printf(
       "all %d seeds, %s, critical %.3f (alpha %.2e), batch %g: found %.2f %% (expected %.2f %%), "
       "eliminated "
-      "%.2f %%, false %.4f %% (expected %.4f %%), %.1f iterations and %.2f s per block\n",
+      "%.2f %%, false %.4f %% (expected %.4f %%), %zu inseparable, %.1f iterations and %.2f s "
+      "per block\n",
       n, o.joint ? "joint" : "per component", o.critical_w, hc::alpha_of_critical_w(o.critical_w),
       o.batch_factor, percent(total.found, total.blunders_in_at),
       100.0 * total.expected_found / static_cast<double>(total.blunders_in_at),
       percent(total.eliminated, total.blunders_in_at), percent(total.false_rejections, total.good),
-      100.0 * total.expected_false / static_cast<double>(total.good),
+      100.0 * total.expected_false / static_cast<double>(total.good), total.inseparable,
       static_cast<double>(iterations) / n, total.seconds / n);
 }
 

@@ -441,6 +441,8 @@ TEST(OneStep, CalibrationCovarianceWithoutEoCovariances) {
     EXPECT_EQ(a.name, b.name);
     EXPECT_NEAR(b.value, a.value, 1e-9 * std::max(1.0, std::abs(a.value))) << a.name;
     ASSERT_EQ(a.sigma.has_value(), b.sigma.has_value()) << a.name;
-    if (a.sigma) EXPECT_NEAR(*b.sigma, *a.sigma, 1e-8 * *a.sigma) << a.name;
+    if (a.sigma) {
+      EXPECT_NEAR(*b.sigma, *a.sigma, 1e-8 * *a.sigma) << a.name;
+    }
   }
 }

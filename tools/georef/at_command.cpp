@@ -1,5 +1,6 @@
 #include "georef/at_command.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -34,7 +35,8 @@ struct AtCommandOptions {
   double snoop_alpha = 0.0;  // with snoop_alpha_given: implies snoop, sets the critical value
   bool snoop_alpha_given = false;
   bool snoop_critical_given = false;
-  bool snoop_per_component = false;  // given: implies snoop
+  bool snoop_per_component = false;                                          // given: implies snoop
+  double snoop_inseparable = hc::SnoopingOptions{}.inseparable_correlation;  // given: implies snoop
 };
 
 int run_at_command(const AtCommandOptions& o) {
@@ -59,6 +61,12 @@ int run_at_command(const AtCommandOptions& o) {
       std::snprintf(value, sizeof value, "%g", o.snoop_critical);
       throw hp::ProjectError(std::string("--snoop-critical: '") + value +
                              "', expected a critical |w| > 0 (e.g. 3.29)");
+    }
+    if (!(o.snoop_inseparable > 0.0)) {
+      char value[32];
+      std::snprintf(value, sizeof value, "%g", o.snoop_inseparable);
+      throw hp::ProjectError(std::string("--snoop-inseparable: '") + value +
+                             "', expected a correlation in (0, 1] (e.g. 0.99), or > 1 for never");
     }
     if (o.snoop_alpha_given && o.snoop_critical_given) {
       throw hp::ProjectError("--snoop-alpha and --snoop-critical: give one of them");
@@ -100,6 +108,7 @@ int run_at_command(const AtCommandOptions& o) {
     snooping.critical_w =
         o.snoop_alpha_given ? hc::critical_w_of_alpha(o.snoop_alpha) : o.snoop_critical;
     snooping.joint = !o.snoop_per_component;
+    snooping.inseparable_correlation = o.snoop_inseparable;
     const auto progress = [&](const hc::SnoopingIteration& it) {
       if (o.quiet) return;
       std::printf(
@@ -129,12 +138,16 @@ int run_at_command(const AtCommandOptions& o) {
     });
     for (const std::string& w : r.at.warnings) std::printf("warning: %s\n", w.c_str());
     if (snooped) {
+      const auto inseparable =
+          std::count_if(snooped->rejections.begin(), snooped->rejections.end(),
+                        [](const hc::Rejection& x) { return !x.inseparable_from.empty(); });
       std::printf(
-          "data snooping: %d rounds, rejected %zu image points and %zu control points (now check "
-          "points), %zu directions untestable (r < %.2f), final max w %.2f%s\n",
-          snooped->iterations, snooped->rejected_image_points, snooped->rejected_control_points,
-          snooped->untestable.size(), snooping.min_redundancy, snooped->max_abs_w,
-          snooped->converged ? "" : " (stopped: iteration limit)");
+          "data snooping: %d rounds, rejected %zu image points (%ld as inseparable from another) "
+          "and %zu control points (now check points), %zu directions untestable (r < %.2f), "
+          "final max w %.2f%s\n",
+          snooped->iterations, snooped->rejected_image_points, static_cast<long>(inseparable),
+          snooped->rejected_control_points, snooped->untestable.size(), snooping.min_redundancy,
+          snooped->max_abs_w, snooped->converged ? "" : " (stopped: iteration limit)");
     }
     std::printf("AT: %s\n", r.solution.message.c_str());
     std::printf(
@@ -188,12 +201,18 @@ void add_at_command(CLI::App& app) {
   CLI::Option* per_component =
       cmd->add_flag("--snoop-per-component", o->snoop_per_component,
                     "the w-test on each coordinate instead of the joint test; implies --snoop");
+  CLI::Option* inseparable = cmd->add_option(
+      "--snoop-inseparable", o->snoop_inseparable,
+      "reject with an image point the other rays of its point whose tests see its blunder with "
+      "this correlation or more (default 0.99; > 1: never): the test cannot tell them apart; "
+      "implies --snoop");
   cmd->add_flag("--force", o->force, "replace a non-empty --out folder");
   cmd->add_flag("--quiet,-q", o->quiet, "no per-iteration progress");
-  cmd->callback([o, critical, alpha, per_component]() {
+  cmd->callback([o, critical, alpha, per_component, inseparable]() {
     o->snoop_critical_given = critical->count() > 0;
     o->snoop_alpha_given = alpha->count() > 0;
-    if (o->snoop_critical_given || o->snoop_alpha_given || per_component->count() > 0) {
+    if (o->snoop_critical_given || o->snoop_alpha_given || per_component->count() > 0 ||
+        inseparable->count() > 0) {
       o->snoop = true;
     }
     throw CLI::RuntimeError(run_at_command(*o));

@@ -984,6 +984,7 @@ Solution solve(const Problem& problem, const Options& options) {
   sol.cov_point_L_m2.resize(n_points);
   sol.image_redundancy.assign(obs.size(), Eigen::Vector2d::Zero());
   sol.image_redundancy_matrix.assign(obs.size(), Eigen::Matrix2d::Zero());
+  sol.image_cross_redundancy.clear();
   sol.control_redundancy.assign(problem.control_points().size(), Eigen::Vector3d::Zero());
   const bool self_cal = problem.has_interior_unknowns();
   std::vector<Matrix63> W, ZW;
@@ -1066,6 +1067,30 @@ Solution solve(const Problem& problem, const Options& options) {
       q = 0.5 * (q + q.transpose());
       sol.image_redundancy_matrix[index[a]] = Eigen::Matrix2d::Identity() - q;
       sol.image_redundancy[index[a]] = Eigen::Vector2d::Ones() - q.diagonal();
+    }
+    if (options.compute_cross_redundancy) {
+      // R_ab = -J_a Q_(ab) J_b^T (the observations are independent: no Q_ll term), with the
+      // same blocks as q above: the point, image a's and b's poses and the IO.
+      const std::size_t n_at = self_cal ? 3 : 1;
+      const auto jac = [&](std::size_t a, std::size_t x) -> const Eigen::Matrix<double, 2, 6>& {
+        return x == 0 ? Jc[a] : (x == 1 ? Jio_a[a] : Jio_b[a]);
+      };
+      const auto blk_of = [&](std::size_t a, std::size_t x) { return x == 0 ? a : k + x - 1; };
+      for (std::size_t a = 0; a < k; ++a) {
+        for (std::size_t b = a + 1; b < k; ++b) {
+          Eigen::Matrix2d q = Jp[a] * Qp * Jp[b].transpose();
+          for (std::size_t x = 0; x < n_at; ++x) {
+            // Q_(x)p = -ZW[x] V^-1: pose/IO block x with the point.
+            q += jac(a, x) * (-ZW[blk_of(a, x)] * Vinv) * Jp[b].transpose();
+            q += Jp[a] * (-ZW[blk_of(b, x)] * Vinv).transpose() * jac(b, x).transpose();
+            for (std::size_t y = 0; y < n_at; ++y) {
+              q += jac(a, x) * Z[blk_of(a, x) * nb + blk_of(b, y)] * jac(b, y).transpose();
+            }
+          }
+          sol.image_cross_redundancy.push_back(
+              {static_cast<std::uint32_t>(index[a]), static_cast<std::uint32_t>(index[b]), -q});
+        }
+      }
     }
     if (engine.control_of_point_[j] >= 0) {
       const ControlObservation& c = problem.control_points()[engine.control_of_point_[j]];

@@ -153,6 +153,9 @@ void check_options(const SnoopingOptions& o) {
   }
   if (!(o.batch_factor >= 1.0)) bad("batch_factor", ">= 1 (or infinity)", o.batch_factor);
   if (o.max_iterations < 1) bad("max_iterations", ">= 1", o.max_iterations);
+  if (!(o.inseparable_correlation > 0.0)) {
+    bad("inseparable_correlation", "> 0 (> 1: never)", o.inseparable_correlation);
+  }
 }
 
 // One tested observation (image point or control point) of an AT run.
@@ -171,13 +174,52 @@ struct Candidate {
   double statistic = 0.0;
   double log_p = 0.0;  // the ordering: the smallest p is the worst
   double w_eq = 0.0;   // computed for the candidates above critical and the worst
+  // Set on a ray rejected as inseparable from another (the Rejection fields of that name).
+  std::uint32_t inseparable_from_image = 0;
+  double correlation = 0.0;
 };
+
+// What the inseparability of an image point's rays needs: its whitened residuals and the
+// pseudo-inverse of its redundancy block on the tested directions (zero when untestable), and the
+// blocks R_ji (the effect of a whitened blunder in this ray on ray j's residuals).
+struct RayTest {
+  std::optional<Candidate> candidate;  // empty when no direction is testable
+  Eigen::Vector2d e = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d R = Eigen::Matrix2d::Zero();
+  Eigen::Matrix2d R_pinv = Eigen::Matrix2d::Zero();
+  std::vector<std::pair<std::size_t, Eigen::Matrix2d>> partners;  // (j, R_ji)
+};
+
+Eigen::Matrix2d tested_pseudo_inverse(const Eigen::Matrix2d& R, double min_redundancy) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(0.5 * (R + R.transpose()));
+  Eigen::Matrix2d pinv = Eigen::Matrix2d::Zero();
+  for (int i = 0; i < 2; ++i) {
+    const double lambda = eig.eigenvalues()[i];
+    if (!(lambda >= min_redundancy)) continue;
+    pinv += eig.eigenvectors().col(i) * eig.eigenvectors().col(i).transpose() / lambda;
+  }
+  return pinv;
+}
+
+// rho of ray j for the blunder estimated in ray i: b = -R_ii^+ e_i (the whitened blunder that
+// explains e_i), lambda_i = b^T R_ii b (= T_i), lambda_j = (R_ji b)^T R_jj^+ (R_ji b); rho =
+// sqrt(lambda_j / lambda_i) <= 1 (Cauchy-Schwarz in the metric of Q_vv P). 1: ray j's test
+// would show exactly the same blunder signal, so the two hypotheses cannot be told apart.
+double inseparability(const RayTest& i, const RayTest& j, const Eigen::Matrix2d& R_ji) {
+  const Eigen::Vector2d b = -i.R_pinv * i.e;
+  const double lambda_i = b.dot(i.R * b);
+  if (!(lambda_i > 0.0)) return 0.0;
+  const Eigen::Vector2d u = R_ji * b;
+  const double lambda_j = u.dot(j.R_pinv * u);
+  return std::sqrt(std::clamp(lambda_j / lambda_i, 0.0, 1.0));
+}
 
 constexpr char kImageAxis[2] = {'x', 'y'};
 constexpr char kControlAxis[3] = {'e', 'n', 'u'};
 
 struct Tests {
   std::vector<Candidate> above;  // w_eq > critical, worst first
+  std::vector<RayTest> rays;     // per image observation
   std::vector<Untestable> untestable;
   std::size_t tested = 0;  // degrees of freedom
   double max_abs_w = 0.0;
@@ -255,6 +297,7 @@ Tests run_tests(const AtProblem& at, const bundle::Solution& s, const SnoopingOp
   };
   Eigen::VectorXd e(2);
   Eigen::MatrixXd R(2, 2);
+  t.rays.resize(obs.size());
   for (std::size_t k = 0; k < obs.size(); ++k) {
     const bundle::ImageObservation& ob = obs[k];
     const double sigma_um = ob.sigma_mm * 1000.0;
@@ -268,12 +311,21 @@ Tests run_tests(const AtProblem& at, const bundle::Solution& s, const SnoopingOp
     c.index = k;
     c.image = ob.image;
     c.point = ob.point;
+    RayTest& ray = t.rays[k];
+    ray.e = e;
+    ray.R = R;
+    ray.R_pinv = tested_pseudo_inverse(ray.R, o.min_redundancy);
     if (test_observation(c, e, R, axis, v, sigma, o, [&](int a, double red) {
           t.untestable.push_back({SnoopedKind::image_point, problem.image_name(ob.image),
                                   problem.point_name(ob.point), kImageAxis[a], red});
         })) {
       consider(c);
+      ray.candidate = c;
     }
+  }
+  for (const bundle::Solution::CrossRedundancy& x : s.image_cross_redundancy) {
+    t.rays[x.a].partners.emplace_back(x.b, x.R_ab.transpose());  // a's blunder seen by b: R_ba
+    t.rays[x.b].partners.emplace_back(x.a, x.R_ab);
   }
   if (o.test_control) {
     const auto& controls = problem.control_points();
@@ -357,24 +409,43 @@ Tests run_tests(const AtProblem& at, const bundle::Solution& s, const SnoopingOp
 // value whose image and point no rejection of this iteration has touched. A blunder shifts the
 // residuals of its own point's other rays (through the point) and of its image's other points
 // (through the EO) most; observations sharing neither are affected only at second hand.
-std::vector<Candidate> select(const std::vector<Candidate>& above, const SnoopingOptions& o) {
+// An image point's inseparable partners (inseparable_correlation) go with it; they count as
+// touched like the rejection itself.
+std::vector<Candidate> select(const Tests& t, const SnoopingOptions& o) {
   std::vector<Candidate> chosen;
+  const std::vector<Candidate>& above = t.above;
   if (above.empty()) return chosen;
-  chosen.push_back(above.front());
-  if (!std::isfinite(o.batch_factor)) return chosen;
   std::unordered_set<std::uint32_t> images, points;
   const auto mark = [&](const Candidate& c) {
     if (c.kind == SnoopedKind::image_point) images.insert(c.image);
     points.insert(c.point);
   };
-  mark(above.front());
+  const auto choose = [&](const Candidate& c) {
+    chosen.push_back(c);
+    mark(c);
+    if (c.kind != SnoopedKind::image_point) return;
+    const RayTest& ray = t.rays[c.index];
+    for (const auto& [j, R_ji] : ray.partners) {
+      const RayTest& partner = t.rays[j];
+      if (!partner.candidate) continue;  // nothing of it is tested: rho is 0
+      const double rho = inseparability(ray, partner, R_ji);
+      if (!(rho >= o.inseparable_correlation)) continue;
+      Candidate p = *partner.candidate;
+      p.w_eq = equivalent_w(p.log_p);
+      p.inseparable_from_image = c.image;
+      p.correlation = rho;
+      chosen.push_back(p);
+      mark(p);
+    }
+  };
+  choose(above.front());
+  if (!std::isfinite(o.batch_factor)) return chosen;
   const double far = o.batch_factor * o.critical_w;
   for (std::size_t k = 1; k < above.size() && above[k].w_eq >= far; ++k) {
     const Candidate& c = above[k];
     if (points.count(c.point) != 0) continue;
     if (c.kind == SnoopedKind::image_point && images.count(c.image) != 0) continue;
-    chosen.push_back(c);
-    mark(c);
+    choose(c);
   }
   return chosen;
 }
@@ -452,6 +523,8 @@ SnoopingResult snoop(const hp::Project& project, const AtOptions& at_options,
   bundle::Options so = solver;
   so.compute_covariance = true;  // the redundancy numbers come with the point covariances
   so.compute_point_covariance = true;
+  so.compute_pose_covariance = true;
+  so.compute_cross_redundancy = options.inseparable_correlation <= 1.0;
   hp::Project current = project;
   std::vector<Rejection> rejections;
   // The adjustment being tested: a full run_at of `current` (`fresh`), or a problem derived from
@@ -493,7 +566,7 @@ SnoopingResult snoop(const hp::Project& project, const AtOptions& at_options,
     const bundle::Solution& tested_solution = fresh ? fresh->solution : derived_solution;
     converged = tests.above.empty();
     std::vector<Candidate> chosen;
-    if (!converged && iteration < options.max_iterations) chosen = select(tests.above, options);
+    if (!converged && iteration < options.max_iterations) chosen = select(tests, options);
     const bundle::Problem& problem = tested.problem;
     std::vector<bool> removed(problem.image_observations().size(), false);
     std::vector<bool> freed(problem.point_count(), false);
@@ -512,6 +585,10 @@ SnoopingResult snoop(const hp::Project& project, const AtOptions& at_options,
       rej.statistic = c.statistic;
       rej.p_value = std::exp(c.log_p);
       rej.w_equivalent = c.w_eq;
+      if (c.correlation > 0.0) {
+        rej.inseparable_from = problem.image_name(c.inseparable_from_image);
+        rej.correlation = c.correlation;
+      }
       const std::size_t pp = tested.project_point[c.point];
       if (c.kind == SnoopedKind::image_point) {
         rej.image = problem.image_name(c.image);
@@ -559,7 +636,7 @@ SnoopingResult snoop(const hp::Project& project, const AtOptions& at_options,
 
 const char* rejected_csv_header() {
   return "iteration,kind,image,point,component,w,redundancy,residual_um,sigma_um,residual_m,"
-         "sigma_m,test,dof,statistic,p_value,w_equivalent";
+         "sigma_m,test,dof,statistic,p_value,w_equivalent,inseparable_from,correlation";
 }
 
 void write_rejected_csv(const std::filesystem::path& path, const std::vector<Rejection>& rows) {
@@ -573,8 +650,10 @@ void write_rejected_csv(const std::filesystem::path& path, const std::vector<Rej
       f.printf("%d,control,,%s,%c,%.3f,%.4f,,,%.4f,%.4f", r.iteration, r.point.c_str(), r.component,
                r.w, r.redundancy, r.residual, r.sigma);
     }
-    f.printf(",%s,%d,%.3f,%.3e,%.3f\n", r.test.c_str(), r.dof, r.statistic, r.p_value,
-             r.w_equivalent);
+    f.printf(",%s,%d,%.3f,%.3e,%.3f,%s,", r.test.c_str(), r.dof, r.statistic, r.p_value,
+             r.w_equivalent, r.inseparable_from.c_str());
+    if (!r.inseparable_from.empty()) f.printf("%.4f", r.correlation);
+    f.printf("\n");
   }
   f.commit();
 }

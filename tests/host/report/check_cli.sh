@@ -98,6 +98,8 @@ grep -q '^data snooping: ' "$W/snoop.log" || fail "at --snoop: no summary line"
 "$G" at "$W/blunders" --snoop-critical 0 -q > /dev/null 2> "$W/snoop-usage.err"
 [ $? -eq 2 ] || fail "--snoop-critical 0: exit"
 [ "$(wc -l < "$W/snoop-usage.err")" -eq 1 ] || fail "--snoop-critical 0: not one line"
+"$G" at "$W/blunders" --snoop-inseparable 0 -q > /dev/null 2> "$W/snoop-usage2.err"
+[ $? -eq 2 ] && [ "$(wc -l < "$W/snoop-usage2.err")" -eq 1 ] || fail "--snoop-inseparable 0: not a usage error"
 echo "snoop: $rejected rejections; $(cat "$W/snoop-usage.err")"
 
 # Bad inputs: one line on stderr, exit 1, nothing written.

@@ -58,6 +58,10 @@ struct Options {
   /// Keep the reduced system's factor in Solution::pose_functional_covariance (memory: the
   /// factor's, about that of the solve) for covariances of functions of several images' poses.
   bool keep_factor = false;
+  /// Also the cross-redundancy blocks between the rays of each point
+  /// (Solution::image_cross_redundancy; needs compute_point_covariance and
+  /// compute_pose_covariance). Memory: k (k - 1) / 2 2x2 blocks for a point of k rays.
+  bool compute_cross_redundancy = false;
   /// Initial point coordinates: rays whose largest angle is below this are not intersected.
   double min_intersection_angle_deg = 1.0;
   std::function<void(const IterationInfo&)> on_iteration;
@@ -161,6 +165,20 @@ struct Solution {
   std::vector<Eigen::Matrix2d> image_redundancy_matrix;
   std::vector<Eigen::Vector3d> control_redundancy;
   std::vector<Vector6d> pose_prior_redundancy;
+  /// With Options::compute_cross_redundancy: R_ab, the whitened 2x2 block of Q_vv P between two
+  /// observations a < b (indices of image_observations) of the same point (rows a's x, y;
+  /// columns b's; R_ba = R_ab^T). Whitened residuals of different rays are correlated through
+  /// the point (and their images' poses): E(v_w,a) = -R_ab b_w for a whitened blunder b_w in b,
+  /// so a blunder whose effect on a's residuals equals that on its own (canonical correlation 1)
+  /// cannot be told from a blunder in a (docs/data-snooping.md). Grouped by point, in the order
+  /// of the point's observations; other pairs (different points) have R_ab = -J_a Q J_b^T too,
+  /// but through the poses only, and are not stored.
+  struct CrossRedundancy {
+    std::uint32_t a = 0;
+    std::uint32_t b = 0;
+    Eigen::Matrix2d R_ab = Eigen::Matrix2d::Zero();
+  };
+  std::vector<CrossRedundancy> image_cross_redundancy;
 
   [[nodiscard]] bool ok() const {
     return termination == Termination::kConverged || termination == Termination::kMaxIterations;

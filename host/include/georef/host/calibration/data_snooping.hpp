@@ -24,7 +24,11 @@
 //
 // The observation with the largest equivalent w above critical_w is rejected and the AT re-run: an
 // image point (x and y together) is removed from the project; a control point becomes a check
-// point (its surveyed coordinates stay for the check-point comparison, its image points stay). To
+// point (its surveyed coordinates stay for the check-point comparison, its image points stay).
+// An image point goes together with the other rays of its point that it cannot be told from
+// (SnoopingOptions::inseparable_correlation: with the whitened cross-redundancy R_ji of
+// bundle::Solution::image_cross_redundancy, the blunder b estimated for ray i shows in ray j's
+// test with noncentrality (R_ji b)^T R_jj^+ (R_ji b), against b^T R_ii b in its own). To
 // keep it fast, further observations are rejected in the same iteration when their equivalent w is
 // at least batch_factor * critical_w AND they share neither the image nor the point with any
 // observation already rejected in this iteration (a blunder's echo is largest in the observations
@@ -72,6 +76,12 @@ struct SnoopingOptions {
   int max_iterations = 500;
   /// Test the control points too (otherwise only the image points).
   bool test_control = true;
+  /// Inseparable rays: when an image point is rejected, every other ray of its point whose
+  /// residuals would show the estimated blunder as strongly as its own (correlation rho >= this,
+  /// unitless, in (0, 1]; > 1: never) is rejected with it. The test cannot tell which of the two
+  /// is wrong (a two-ray point; two rays of a point whose residuals are perfectly correlated), so
+  /// rejecting one leaves the blunder in the block half of the time. See Rejection::correlation.
+  double inseparable_correlation = 0.99;
 };
 
 enum class SnoopedKind { image_point, control_point };
@@ -98,6 +108,13 @@ struct Rejection {
   double statistic = 0.0;     ///< T (unitless)
   double p_value = 0.0;       ///< P(chi2(dof) > T)
   double w_equivalent = 0.0;  ///< the 1-D |w| of the same p-value, compared with critical_w
+  /// Rejected with another ray of its point that the test could not tell it from (its test
+  /// values above are its own, and may be below critical): that ray's image, empty otherwise.
+  std::string inseparable_from;
+  /// Then rho = sqrt(lambda_j / lambda_i): how much of that ray's estimated blunder this ray's
+  /// test sees (its noncentrality lambda_j against the rejected ray's own lambda_i; unitless,
+  /// 0..1); 0 otherwise.
+  double correlation = 0.0;
 };
 
 /// An observation component that cannot be tested in the final AT. Joint test: an eigen-direction
