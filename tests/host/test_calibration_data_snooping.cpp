@@ -144,8 +144,15 @@ Score score(const hp::Simulation& sim, const hc::AtResult& first, const hc::Snoo
                   red.y(), R(0, 1), 1.0 - p_miss);
     }
   }
-  for (const Key& k : rejected) {
-    if (blunders.count(k) == 0) ++s.false_rejections;
+  for (const hc::Rejection& x : r.rejections) {
+    if (x.kind != hc::SnoopedKind::image_point || blunders.count({x.image, x.point}) != 0) continue;
+    ++s.false_rejections;
+    if (verbose) {
+      std::printf("  false %s/%s: round %d, w_eq %.2f, dof %d%s%s\n", x.image.c_str(),
+                  x.point.c_str(), x.iteration, x.w_equivalent, x.dof,
+                  x.inseparable_from.empty() ? "" : ", inseparable from ",
+                  x.inseparable_from.c_str());
+    }
   }
   // The control points are good too (the simulator blunders only image points).
   for (std::size_t k = 0; k < pr.control_points().size(); ++k) {
@@ -409,6 +416,41 @@ TEST(DataSnooping, BatchingAgreesWithOneAtATime) {
   }
 }
 
+// Local maxima (the large-block rule) from the first round on pavia seed 2: fewer rounds than the
+// default; no two rejections of a round share an image or a point (but a ray and the rays
+// inseparable from it), each was above critical, and the blunders are found as by the default.
+TEST(DataSnooping, LocalMaximaRejectSeveralPerRoundAndFindTheSame) {
+  const hp::Simulation sim = pavia(2, 0.01);
+  hc::SnoopingOptions local;
+  local.local_maxima_after = 0;
+  const Snooped a = snoop_and_score(sim, {});
+  const Snooped b = snoop_and_score(sim, local);
+  EXPECT_LT(b.result.iterations, a.result.iterations);
+  EXPECT_TRUE(b.result.converged);
+  std::map<int, std::vector<const hc::Rejection*>> rounds;
+  for (const hc::Rejection& x : b.result.rejections) rounds[x.iteration].push_back(&x);
+  for (const auto& [round, list] : rounds) {
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      if (list[i]->inseparable_from.empty()) {
+        EXPECT_GT(list[i]->w_equivalent, hc::kDefaultCriticalW);
+      }
+      for (std::size_t j = i + 1; j < list.size(); ++j) {
+        const hc::Rejection& x = *list[i];
+        const hc::Rejection& y = *list[j];
+        if (x.inseparable_from == y.image || y.inseparable_from == x.image) continue;
+        EXPECT_NE(x.point, y.point) << "round " << round;
+        if (x.kind == hc::SnoopedKind::image_point && y.kind == hc::SnoopedKind::image_point) {
+          EXPECT_NE(x.image, y.image) << "round " << round << " point " << x.point;
+        }
+      }
+    }
+  }
+  // Found: within 1 of the default; false: alpha's expectation + 3 sd + 4 (the marginal ones).
+  EXPECT_GE(b.score.found + 1, a.score.found);
+  EXPECT_LE(static_cast<double>(b.score.false_rejections),
+            b.score.expected_false + 3.0 * std::sqrt(b.score.expected_false) + 4.0);
+}
+
 // A blunder in a two-ray point: the point's four photo coordinates determine its three
 // coordinates with one redundant direction (the parallax across the base), so both rays'
 // residuals are that one number (up to the small part the poses take): the test statistics of
@@ -578,6 +620,9 @@ TEST(DataSnooping, InvalidOptionsAndFiles) {
   o = {};
   o.inseparable_correlation = 0.0;
   EXPECT_EQ(message(o), "data snooping: inseparable_correlation: expected > 0 (> 1: never), got 0");
+  o = {};
+  o.local_maxima_after = -1;
+  EXPECT_EQ(message(o), "data snooping: local_maxima_after: expected >= 0, got -1");
 
   // rejected.csv / untestable.csv: the header and one row per entry, readable as a CSV table.
   const std::filesystem::path dir =
@@ -659,6 +704,9 @@ TEST(DataSnooping, DISABLED_ManySeeds) {
     o.critical_w = hc::critical_w_of_alpha(std::atof(a));
   }
   if (const char* j = std::getenv("GEOREF_SNOOP_JOINT")) o.joint = std::atoi(j) != 0;
+  if (const char* m = std::getenv("GEOREF_SNOOP_LOCAL_MAXIMA_AFTER")) {
+    o.local_maxima_after = std::atoi(m);
+  }
   if (const char* c = std::getenv("GEOREF_SNOOP_INSEPARABLE")) {
     o.inseparable_correlation = std::atof(c);
   }

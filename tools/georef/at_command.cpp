@@ -37,6 +37,7 @@ struct AtCommandOptions {
   bool snoop_critical_given = false;
   bool snoop_per_component = false;                                          // given: implies snoop
   double snoop_inseparable = hc::SnoopingOptions{}.inseparable_correlation;  // given: implies snoop
+  int snoop_local_maxima_after = hc::SnoopingOptions{}.local_maxima_after;   // given: implies snoop
 };
 
 int run_at_command(const AtCommandOptions& o) {
@@ -67,6 +68,11 @@ int run_at_command(const AtCommandOptions& o) {
       std::snprintf(value, sizeof value, "%g", o.snoop_inseparable);
       throw hp::ProjectError(std::string("--snoop-inseparable: '") + value +
                              "', expected a correlation in (0, 1] (e.g. 0.99), or > 1 for never");
+    }
+    if (o.snoop_local_maxima_after < 0) {
+      throw hp::ProjectError("--snoop-local-maxima-after: '" +
+                             std::to_string(o.snoop_local_maxima_after) +
+                             "', expected a number of rounds >= 0");
     }
     if (o.snoop_alpha_given && o.snoop_critical_given) {
       throw hp::ProjectError("--snoop-alpha and --snoop-critical: give one of them");
@@ -109,6 +115,7 @@ int run_at_command(const AtCommandOptions& o) {
         o.snoop_alpha_given ? hc::critical_w_of_alpha(o.snoop_alpha) : o.snoop_critical;
     snooping.joint = !o.snoop_per_component;
     snooping.inseparable_correlation = o.snoop_inseparable;
+    snooping.local_maxima_after = o.snoop_local_maxima_after;
     const auto progress = [&](const hc::SnoopingIteration& it) {
       if (o.quiet) return;
       std::printf(
@@ -116,6 +123,7 @@ int run_at_command(const AtCommandOptions& o) {
           "%.2f (%s), %zu rejected, %.3f s\n",
           it.iteration, it.sigma0_um, it.tested, it.untestable, it.above_critical,
           snooping.critical_w, it.max_abs_w, it.worst.c_str(), it.rejected, it.seconds);
+      std::fflush(stdout);  // a large block's rounds take seconds: show them as they come
     };
     std::optional<hc::SnoopingResult> snooped;
     std::optional<hc::AtResult> plain;
@@ -206,13 +214,18 @@ void add_at_command(CLI::App& app) {
       "reject with an image point the other rays of its point whose tests see its blunder with "
       "this correlation or more (default 0.99; > 1: never): the test cannot tell them apart; "
       "implies --snoop");
+  CLI::Option* local_maxima = cmd->add_option(
+      "--snoop-local-maxima-after", o->snoop_local_maxima_after,
+      "after this many rounds (default 30) also reject, in one round, every observation above "
+      "critical that no more significant one shares an image or point with (large blocks: "
+      "otherwise one round per observation near the critical value); implies --snoop");
   cmd->add_flag("--force", o->force, "replace a non-empty --out folder");
   cmd->add_flag("--quiet,-q", o->quiet, "no per-iteration progress");
-  cmd->callback([o, critical, alpha, per_component, inseparable]() {
+  cmd->callback([o, critical, alpha, per_component, inseparable, local_maxima]() {
     o->snoop_critical_given = critical->count() > 0;
     o->snoop_alpha_given = alpha->count() > 0;
     if (o->snoop_critical_given || o->snoop_alpha_given || per_component->count() > 0 ||
-        inseparable->count() > 0) {
+        inseparable->count() > 0 || local_maxima->count() > 0) {
       o->snoop = true;
     }
     throw CLI::RuntimeError(run_at_command(*o));

@@ -153,6 +153,7 @@ void check_options(const SnoopingOptions& o) {
   }
   if (!(o.batch_factor >= 1.0)) bad("batch_factor", ">= 1 (or infinity)", o.batch_factor);
   if (o.max_iterations < 1) bad("max_iterations", ">= 1", o.max_iterations);
+  if (o.local_maxima_after < 0) bad("local_maxima_after", ">= 0", o.local_maxima_after);
   if (!(o.inseparable_correlation > 0.0)) {
     bad("inseparable_correlation", "> 0 (> 1: never)", o.inseparable_correlation);
   }
@@ -409,9 +410,11 @@ Tests run_tests(const AtProblem& at, const bundle::Solution& s, const SnoopingOp
 // value whose image and point no rejection of this iteration has touched. A blunder shifts the
 // residuals of its own point's other rays (through the point) and of its image's other points
 // (through the EO) most; observations sharing neither are affected only at second hand.
-// An image point's inseparable partners (inseparable_correlation) go with it; they count as
-// touched like the rejection itself.
-std::vector<Candidate> select(const Tests& t, const SnoopingOptions& o) {
+// After local_maxima_after rounds, also every candidate whose image and point no more
+// significant candidate above critical has (rejected or not): the local maxima of the
+// significance over the graph of shared images and points. An image point's inseparable partners
+// (inseparable_correlation) go with it; they count as touched like the rejection itself.
+std::vector<Candidate> select(const Tests& t, const SnoopingOptions& o, int iteration) {
   std::vector<Candidate> chosen;
   const std::vector<Candidate>& above = t.above;
   if (above.empty()) return chosen;
@@ -441,11 +444,19 @@ std::vector<Candidate> select(const Tests& t, const SnoopingOptions& o) {
   choose(above.front());
   if (!std::isfinite(o.batch_factor)) return chosen;
   const double far = o.batch_factor * o.critical_w;
-  for (std::size_t k = 1; k < above.size() && above[k].w_eq >= far; ++k) {
+  // Local maxima only when nothing is far above critical: a large blunder's echoes reach past
+  // its image and point (through the pose, into the other rays of that image's points).
+  const bool local_maxima = iteration > o.local_maxima_after && above.front().w_eq < far;
+  for (std::size_t k = 1; k < above.size(); ++k) {
     const Candidate& c = above[k];
-    if (points.count(c.point) != 0) continue;
-    if (c.kind == SnoopedKind::image_point && images.count(c.image) != 0) continue;
-    choose(c);
+    if (c.w_eq < far && !local_maxima) break;
+    const bool touched = points.count(c.point) != 0 ||
+                         (c.kind == SnoopedKind::image_point && images.count(c.image) != 0);
+    if (!touched) {
+      choose(c);
+    } else if (local_maxima) {
+      mark(c);  // a more significant neighbour: c may be its echo, and so may c's neighbours
+    }
   }
   return chosen;
 }
@@ -566,7 +577,9 @@ SnoopingResult snoop(const hp::Project& project, const AtOptions& at_options,
     const bundle::Solution& tested_solution = fresh ? fresh->solution : derived_solution;
     converged = tests.above.empty();
     std::vector<Candidate> chosen;
-    if (!converged && iteration < options.max_iterations) chosen = select(tests, options);
+    if (!converged && iteration < options.max_iterations) {
+      chosen = select(tests, options, iteration);
+    }
     const bundle::Problem& problem = tested.problem;
     std::vector<bool> removed(problem.image_observations().size(), false);
     std::vector<bool> freed(problem.point_count(), false);

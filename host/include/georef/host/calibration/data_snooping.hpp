@@ -32,10 +32,11 @@
 // keep it fast, further observations are rejected in the same iteration when their equivalent w is
 // at least batch_factor * critical_w AND they share neither the image nor the point with any
 // observation already rejected in this iteration (a blunder's echo is largest in the observations
-// of its own point and image; see docs/data-snooping.md). batch_factor = infinity gives the
-// textbook one-at-a-time procedure. The rounds after the first adjust the previous problem minus
-// its rejections from the previous solution (2-4 Gauss-Newton steps instead of 5, no forward
-// intersections); the result is always run_at of the cleaned project.
+// of its own point and image; see docs/data-snooping.md), and after local_maxima_after rounds
+// those below that which no more significant observation above critical touches. batch_factor =
+// infinity gives the textbook one-at-a-time procedure. The rounds after the first adjust the
+// previous problem minus its rejections from the previous solution (2-4 Gauss-Newton steps instead
+// of 5, no forward intersections); the result is always run_at of the cleaned project.
 #pragma once
 
 #include <cstddef>
@@ -68,6 +69,15 @@ struct SnoopingOptions {
   /// Several rejections per iteration only at w_eq >= batch_factor * critical_w (>= 1; infinity:
   /// one at a time). See the header comment for the other condition.
   double batch_factor = 2.0;
+  /// After this many rounds (>= 0), also reject in the same round every observation above
+  /// critical_w that no more significant observation above critical_w touches (shares its image
+  /// or point, or is touched so itself; rejected or not), in rounds where nothing is at
+  /// batch_factor * critical_w: a blunder's echoes are in the observations of its image and
+  /// point and less significant than the blunder. Without it a large block with hundreds of
+  /// observations just above the critical value takes a round for each. Not from the start,
+  /// because it rejects more of the marginal ones (docs/data-snooping.md). Ignored when
+  /// batch_factor is infinity.
+  int local_maxima_after = 30;
   /// The joint test per observation (chi2 with 2 dof for an image point, up to 3 for a control
   /// point); false: Baarda's w-test on each coordinate separately (the earlier procedure).
   bool joint = true;
