@@ -407,12 +407,12 @@ Tests run_tests(const AtProblem& at, const bundle::Solution& s, const SnoopingOp
 }
 
 // The rejections of one iteration: the worst, then every further candidate far above the critical
-// value whose image and point no rejection of this iteration has touched. A blunder shifts the
-// residuals of its own point's other rays (through the point) and of its image's other points
-// (through the EO) most; observations sharing neither are affected only at second hand.
-// After local_maxima_after rounds, also every candidate whose image and point no more
-// significant candidate above critical has (rejected or not): the local maxima of the
-// significance over the graph of shared images and points. An image point's inseparable partners
+// value that no more significant candidate above critical (rejected or not) touches: shares its
+// image or its point, or is touched so itself. A blunder shifts the residuals of its own point's
+// other rays (through the point) and of its image's other points (through the EO) most;
+// observations sharing neither are affected only at second hand. After local_maxima_after
+// rounds, the same for every candidate above critical: the local maxima of the significance over
+// the graph of shared images and points. An image point's inseparable partners
 // (inseparable_correlation) go with it; they count as touched like the rejection itself.
 std::vector<Candidate> select(const Tests& t, const SnoopingOptions& o, int iteration) {
   std::vector<Candidate> chosen;
@@ -454,8 +454,11 @@ std::vector<Candidate> select(const Tests& t, const SnoopingOptions& o, int iter
                          (c.kind == SnoopedKind::image_point && images.count(c.image) != 0);
     if (!touched) {
       choose(c);
-    } else if (local_maxima) {
-      mark(c);  // a more significant neighbour: c may be its echo, and so may c's neighbours
+    } else {
+      // A more significant neighbour (rejected or not): c may be its echo, and so may c's
+      // neighbours. (A blunder whose own rejection waits behind a larger one of its image
+      // still blocks its point's other rays.)
+      mark(c);
     }
   }
   return chosen;

@@ -30,13 +30,14 @@
 // bundle::Solution::image_cross_redundancy, the blunder b estimated for ray i shows in ray j's
 // test with noncentrality (R_ji b)^T R_jj^+ (R_ji b), against b^T R_ii b in its own). To
 // keep it fast, further observations are rejected in the same iteration when their equivalent w is
-// at least batch_factor * critical_w AND they share neither the image nor the point with any
-// observation already rejected in this iteration (a blunder's echo is largest in the observations
-// of its own point and image; see docs/data-snooping.md), and after local_maxima_after rounds
-// those below that which no more significant observation above critical touches. batch_factor =
-// infinity gives the textbook one-at-a-time procedure. The rounds after the first adjust the
-// previous problem minus its rejections from the previous solution (2-4 Gauss-Newton steps instead
-// of 5, no forward intersections); the result is always run_at of the cleaned project.
+// at least batch_factor * critical_w AND no more significant observation above critical_w
+// (rejected or not) touches them: shares their image or point, or is touched so itself (a
+// blunder's echo is largest in the observations of its own point and image; see
+// docs/data-snooping.md); after local_maxima_after rounds, the same below batch_factor *
+// critical_w. batch_factor = infinity gives the textbook one-at-a-time procedure. The rounds after
+// the first adjust the previous problem minus its rejections from the previous solution (2-4
+// Gauss-Newton steps instead of 5, no forward intersections); the result is always run_at of the
+// cleaned project.
 #pragma once
 
 #include <cstddef>
