@@ -3,12 +3,12 @@
 //
 // The expectations are those of the tests' own statistics (docs/data-snooping.md). Joint test
 // (the default): under H0 an observation's T = v_w^T R^+ v_w exceeds the chi2(dof) critical value
-// of alpha = erfc(3.29 / sqrt 2) = 0.001 with probability alpha, whatever its dof; a blunder b
-// (whitened b_w = b / sigma) makes T noncentral with lambda = b_w^T R b_w (over the tested
-// eigen-directions of the redundancy block R), which gives each simulated blunder a detection
-// probability (its power). Per-component w-test: each tested coordinate exceeds 3.29 with alpha,
-// so an image point is falsely rejected with ~2 alpha; a blunder shifts w by sqrt(r) b / sigma.
-// Sums of these give the expected counts; the bounds are those plus 3 standard deviations
+// of alpha = erfc(W / sqrt 2) (W = 3.35: 0.0008) with probability alpha, whatever its dof; a
+// blunder b (whitened b_w = b / sigma) makes T noncentral with lambda = b_w^T R b_w (over the
+// tested eigen-directions of the redundancy block R), which gives each simulated blunder a
+// detection probability (its power). Per-component w-test: each tested coordinate exceeds W with
+// alpha, so an image point is falsely rejected with ~2 alpha; a blunder shifts w by sqrt(r) b /
+// sigma. Sums of these give the expected counts; the bounds are those plus 3 standard deviations
 // (binomial / Poisson).
 #include <gtest/gtest.h>
 
@@ -355,7 +355,7 @@ TEST(DataSnooping, FindsImageBlunders) {
   EXPECT_EQ(run.result.project.image_points.size(),
             p.image_points.size() - run.result.rejected_image_points);
   // Every rejection was above the critical value when it was made (its chi2 p-value below
-  // alpha, its equivalent w above 3.29), and tested (r >= 0.05); a ray rejected as inseparable
+  // alpha, its equivalent w above W), and tested (r >= 0.05); a ray rejected as inseparable
   // from another went with that one's rejection, in the same round.
   int last_iteration = 0;
   const double alpha = hc::alpha_of_critical_w(o.critical_w);
@@ -386,7 +386,7 @@ TEST(DataSnooping, FindsImageBlunders) {
   EXPECT_LT(last_iteration, run.result.iterations);
 }
 
-// Several rejections per iteration (|w| >= 2 x 3.29, distinct images and points) against the
+// Several rejections per iteration (|w| >= 2 x W, distinct images and points) against the
 // textbook one at a time on the same block: the same decisions up to the near-critical ones.
 TEST(DataSnooping, BatchingAgreesWithOneAtATime) {
   const hp::Simulation sim = pavia(2, 0.01);

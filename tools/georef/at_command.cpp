@@ -200,8 +200,8 @@ void add_at_command(CLI::App& app) {
                 "chi-square per point), iterated; the results are the cleaned block's");
   CLI::Option* critical = cmd->add_option(
       "--snoop-critical", o->snoop_critical,
-      "critical value as a 1-D |w| (default 3.29: alpha = erfc(w / sqrt 2) = 0.001 per "
-      "observation); implies --snoop");
+      "critical value as a 1-D |w| (default 3.35: alpha = erfc(w / sqrt 2) = 0.0008 per "
+      "observation; 3.29 is Baarda's 0.001); implies --snoop");
   CLI::Option* alpha = cmd->add_option(
       "--snoop-alpha", o->snoop_alpha,
       "the false-alarm probability per observation, instead of --snoop-critical (0.001 is "

@@ -55,10 +55,11 @@
 
 namespace georef::host::calibration {
 
-/// Critical value of |w| for a two-sided test at alpha0 = 0.001 (the standard normal's 0.9995
-/// quantile): Baarda's classical choice, with beta0 = 0.80 and lambda0 = 17.07. With the joint
-/// test it sets alpha = erfc(3.29 / sqrt 2) = 0.001 per observation (chi2(2) critical 13.81).
-inline constexpr double kDefaultCriticalW = 3.29;
+/// Critical value of |w|: alpha = erfc(3.35 / sqrt 2) = 0.0008 per tested observation (chi2(2)
+/// critical 14.26), a little below Baarda's classical 0.001 (3.29). Iterating rejects a few good
+/// observations more than alpha (echoes of blunders near them, ~0.005-0.013 % of the good ones,
+/// docs/data-snooping.md), and 0.0008 keeps the total at or below 0.1 %.
+inline constexpr double kDefaultCriticalW = 3.35;
 
 struct SnoopingOptions {
   /// Equivalent w above this rejects (unitless, > 0; the two-sided N(0, 1) quantile of the chosen
