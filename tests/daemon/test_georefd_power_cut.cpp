@@ -6,6 +6,7 @@
 
 #include <time.h>
 
+#include <cstdlib>
 #include <random>
 
 #include "daemon/georefd_harness.hpp"
@@ -112,11 +113,20 @@ TEST(GeorefdPowerCut, HundredKillsEachRecordingReopensAndReplaysTheWrittenLog) {
     while (common < live.size() && common < again.size() && live[common] == again[common]) ++common;
     // Beyond the common part, the live log may hold the records of the lost interval (at 25
     // exposures per second of wall time, <= 0.25 s: 7 records), and the replay the events that
-    // were still waiting when its data ended, resolved at its end (flagged forced).
+    // were still waiting when its data ended, resolved at its end: flagged forced, or bracketed
+    // by the data's last epoch. The assembler emits an epoch when the next one begins, or at the
+    // end of the data; so when the kill came after that epoch's bytes and before the next
+    // epoch's, the replay has one exposure that the live daemon had not written yet.
     EXPECT_GE(common + 7, live.size()) << "live " << live.size() << ", replay " << again.size();
+    const long long last_live_event =
+        live.size() > 1 ? std::atoll(live.back().c_str()) : -1;  // -1: no record
+    std::size_t bracketed_at_end = 0;
     for (std::size_t i = common; i < again.size(); ++i) {
-      EXPECT_NE(again[i].find("forced"), std::string::npos) << again[i];
+      if (again[i].find("forced") != std::string::npos) continue;
+      ++bracketed_at_end;
+      EXPECT_GT(std::atoll(again[i].c_str()), last_live_event) << again[i];
     }
+    EXPECT_LE(bracketed_at_end, 1u) << "replay records beyond the live log, not forced";
     live_lines += live.empty() ? 0 : live.size() - 1;  // without the header
     matched_lines += common > 0 ? common - 1 : 0;
   }
