@@ -112,24 +112,37 @@ double noncentral_chi2_survival(double t, int dof, double lambda) {
   return std::min(1.0, total);
 }
 
-JointTest joint_test(const Eigen::VectorXd& v_w, const Eigen::MatrixXd& R, double min_redundancy) {
-  JointTest jt;
-  const Eigen::MatrixXd sym = 0.5 * (R + R.transpose());
-  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(sym);
+namespace {
+
+// The eigen-directions of a redundancy block R (symmetrised): f(lambda, u, tested) for each, in
+// the eigen-solver's order. Tested: lambda >= min_redundancy (a NaN is untestable too). The one
+// rule for the joint test and for the inseparable rays' pseudo-inverse.
+template <class Matrix, class F>
+void for_each_eigen_direction(const Matrix& R, double min_redundancy, F&& f) {
+  const Matrix sym = 0.5 * (R + R.transpose());
+  const Eigen::SelfAdjointEigenSolver<Matrix> eig(sym);
   for (Eigen::Index i = 0; i < sym.rows(); ++i) {
     const double lambda = eig.eigenvalues()[i];
-    const Eigen::VectorXd u = eig.eigenvectors().col(i);
-    if (!(lambda >= min_redundancy)) {  // (a NaN is untestable too)
+    f(lambda, eig.eigenvectors().col(i), lambda >= min_redundancy);
+  }
+}
+
+}  // namespace
+
+JointTest joint_test(const Eigen::VectorXd& v_w, const Eigen::MatrixXd& R, double min_redundancy) {
+  JointTest jt;
+  for_each_eigen_direction(R, min_redundancy, [&](double lambda, const auto& u, bool tested) {
+    if (!tested) {
       Eigen::Index axis = 0;
       u.cwiseAbs().maxCoeff(&axis);
       // (reported clamped: an eigenvalue of I - q is 0 to rounding when q is 1)
       jt.untestable.emplace_back(std::clamp(lambda, 0.0, 1.0), static_cast<int>(axis));
-      continue;
+      return;
     }
     const double z = u.dot(v_w);
     jt.statistic += z * z / lambda;
     ++jt.dof;
-  }
+  });
   if (jt.dof > 0) jt.log_p = chi2_log_survival(jt.statistic, jt.dof);
   return jt;
 }
@@ -192,13 +205,10 @@ struct RayTest {
 };
 
 Eigen::Matrix2d tested_pseudo_inverse(const Eigen::Matrix2d& R, double min_redundancy) {
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(0.5 * (R + R.transpose()));
   Eigen::Matrix2d pinv = Eigen::Matrix2d::Zero();
-  for (int i = 0; i < 2; ++i) {
-    const double lambda = eig.eigenvalues()[i];
-    if (!(lambda >= min_redundancy)) continue;
-    pinv += eig.eigenvectors().col(i) * eig.eigenvectors().col(i).transpose() / lambda;
-  }
+  for_each_eigen_direction(R, min_redundancy, [&](double lambda, const auto& u, bool tested) {
+    if (tested) pinv += u * u.transpose() / lambda;
+  });
   return pinv;
 }
 
