@@ -34,10 +34,34 @@ target_link_libraries(georef_daemon_config PUBLIC georef_pipeline georef_hal geo
                                            PRIVATE PkgConfig::tomlplusplus)
 georef_warnings(georef_daemon_config)
 
+# [images] (tagging in flight, docs/tagging.md) needs the host's tagging library (exiv2, PROJ):
+# on in every build with the host side, off in the on-board cross build (there a configuration
+# with [images] is refused at start).
+if(GEOREF_BUILD_HOST)
+  set(georef_images_default ON)
+else()
+  set(georef_images_default OFF)
+endif()
+option(GEOREF_DAEMON_IMAGES "georefd tags images in flight ([images]; needs GEOREF_BUILD_HOST)"
+       ${georef_images_default})
+if(GEOREF_DAEMON_IMAGES AND NOT GEOREF_BUILD_HOST)
+  message(FATAL_ERROR "GEOREF_DAEMON_IMAGES needs GEOREF_BUILD_HOST (the tagging library)")
+endif()
+if(GEOREF_DAEMON_IMAGES)
+  set(georef_image_tagger src/image_tagger.cpp)
+else()
+  set(georef_image_tagger src/image_tagger_off.cpp)
+endif()
 add_library(georef_daemon STATIC src/daemon.cpp src/edge_fifo.cpp src/eo_log.cpp
-                                 src/live_feed.cpp)
+                                 src/live_feed.cpp ${georef_image_tagger})
 target_link_libraries(georef_daemon PUBLIC georef_daemon_config georef_eo_io georef_recorder
                                     georef_hal PRIVATE PkgConfig::libsystemd)
+if(GEOREF_DAEMON_IMAGES)
+  # The tagger's thread (std::thread) and the host libraries it runs.
+  find_package(Threads REQUIRED)
+  target_link_libraries(georef_daemon PRIVATE georef_host_tagging georef_host_tables
+                                              Threads::Threads)
+endif()
 georef_warnings(georef_daemon)
 
 add_executable(georefd daemon/main.cpp)

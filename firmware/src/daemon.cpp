@@ -18,10 +18,12 @@
 #include <cstring>
 
 #include "arrival_envelope.hpp"
+#include "georef/core/units.hpp"
 #include "georef/firmware/edge_fifo.hpp"
 #include "georef/firmware/eo_csv.hpp"
 #include "georef/firmware/eo_jsonl.hpp"
 #include "georef/firmware/eo_log.hpp"
+#include "georef/firmware/image_tagger.hpp"
 #include "georef/firmware/live_feed.hpp"
 #include "georef/firmware/pipeline.hpp"
 #include "georef/firmware/recording_writer.hpp"
@@ -31,7 +33,8 @@
 #include "georef/hal/serial_stream.hpp"
 
 // Set by a build that counts heap allocations (georefd-alloc-count links such a counter): the
-// status line then reports the allocations since start-up, which must stay 0.
+// status line then reports the event loop thread's allocations since start-up, which must stay
+// 0 (the image tagger's thread allocates; it is off the real-time path).
 extern "C" std::size_t georef_allocation_count() __attribute__((weak));
 
 namespace georef::firmware {
@@ -104,6 +107,11 @@ struct Daemon::State final : core::EoSink {
   Pipeline pipeline;
   EoLog eo_log;
   LiveFeed feed;
+  // [images]: the tagger's thread (image_tagger.hpp); the loop hands it each record.
+  ImageTagger tagger;
+  bool tagging = false;
+  ImageTaggerCounts fed_image_counts;  // what the feed last said about the images
+  std::int64_t next_image_feed_ns = 0;
   rec::RecordingWriter recorder;
   std::string recording_path;
   bool recording = false;
@@ -198,6 +206,49 @@ struct Daemon::State final : core::EoSink {
     eo_log.write_line(line, n);
     feed.send_line(line, n);
     if (in_bytes) latency.add(mono_now() - bytes_read_ns);
+    if (tagging) tagger.offer(record);
+  }
+
+  // The images' counts, formatted for the status line or the feed.
+  [[nodiscard]] static bool same_counts(const ImageTaggerCounts& a, const ImageTaggerCounts& b) {
+    return a.files == b.files && a.tagged == b.tagged && a.retagged == b.retagged &&
+           a.no_exposure == b.no_exposure && a.no_file == b.no_file && a.no_pose == b.no_pose &&
+           a.errors == b.errors && a.queue_full == b.queue_full;
+  }
+  static int format_image_counts(const ImageTaggerCounts& c, char* out, std::size_t capacity) {
+    return std::snprintf(
+        out, capacity,
+        "images %" PRIu64 " files, %" PRIu64 " tagged, %" PRIu64 " re-tagged, %" PRIu64
+        " without exposure, %" PRIu64 " exposures without file, %" PRIu64 " without pose, %" PRIu64
+        " tag errors, %" PRIu64 " tag queue full",
+        c.files, c.tagged, c.retagged, c.no_exposure, c.no_file, c.no_pose, c.errors, c.queue_full);
+  }
+
+  // The feed's line about the images when their counts changed, at most once a second: a
+  // comment line in CSV ("# images ..."), an object of its own in JSON lines.
+  void feed_image_counts(std::int64_t now) {
+    if (!tagging || now < next_image_feed_ns) return;
+    const ImageTaggerCounts c = tagger.counts();
+    if (same_counts(c, fed_image_counts)) return;
+    fed_image_counts = c;
+    next_image_feed_ns = now + 1'000'000'000;
+    char text[512];
+    int n = 0;
+    if (config.eo_format == EoFormat::kCsv) {
+      n = std::snprintf(text, sizeof text, "# ");
+      n += format_image_counts(c, text + n, sizeof text - static_cast<std::size_t>(n));
+    } else {
+      n = std::snprintf(text, sizeof text,
+                        "{\"images\":{\"files\":%" PRIu64 ",\"tagged\":%" PRIu64
+                        ",\"retagged\":%" PRIu64 ",\"without_exposure\":%" PRIu64
+                        ",\"exposures_without_file\":%" PRIu64 ",\"without_pose\":%" PRIu64
+                        ",\"errors\":%" PRIu64 ",\"queue_full\":%" PRIu64 "}}",
+                        c.files, c.tagged, c.retagged, c.no_exposure, c.no_file, c.no_pose,
+                        c.errors, c.queue_full);
+    }
+    if (n > 0 && static_cast<std::size_t>(n) < sizeof text) {
+      feed.send_line(text, static_cast<std::size_t>(n));
+    }
   }
 
   // --- the timer grid and the recording --------------------------------------------------------
@@ -390,7 +441,7 @@ struct Daemon::State final : core::EoSink {
   }
 
   void print_status() const {
-    char text[1024];
+    char text[2048];
     const std::size_t n = status(text, sizeof text);
     text[n] = '\0';
     std::fprintf(stderr, "georefd: %s\n", text);
@@ -458,7 +509,14 @@ struct Daemon::State final : core::EoSink {
         batching.edge_drains, batching.prompt_windows, batching.quiet_waits,
         batching.line_buffer_refills);
     if (n < 0) return 0;
-    return std::min(static_cast<std::size_t>(n), capacity - 1);
+    std::size_t length = std::min(static_cast<std::size_t>(n), capacity - 1);
+    if (tagging && length + 3 < capacity) {
+      out[length++] = ';';
+      out[length++] = ' ';
+      const int m = format_image_counts(tagger.counts(), out + length, capacity - length);
+      if (m > 0) length = std::min(length + static_cast<std::size_t>(m), capacity - 1);
+    }
+    return length;
   }
 
   // --- start-up ----------------------------------------------------------------------------------
@@ -616,6 +674,21 @@ bool Daemon::start(std::string& error) {
   }
   const std::int64_t now_real = real_now();
   const std::string eo_path = expand_time_pattern(s.config.eo_log_path, now_real / 1'000'000'000);
+  // [images] first: a folder that is not there stops the start before anything is created. Its
+  // thread starts before the real-time settings, which are the loop's alone.
+  if (s.config.images.enabled) {
+    ImageTaggerContext context;
+    context.eo_log_path = eo_path;
+    context.calibration = s.config.calibration_path.empty() ? "the mount in " + s.config.source_path
+                                                            : s.config.calibration_path;
+    context.origin_lat_deg = core::rad_to_deg(s.config.pipeline.georeferencer.origin_lat_rad);
+    context.origin_lon_deg = core::rad_to_deg(s.config.pipeline.georeferencer.origin_lon_rad);
+    // An EO comes at the latest max_wait after its mid-exposure (then it is forced); half a
+    // second more for the pulse-to-mid-exposure time and the tagger's own poll.
+    context.settle_ns = s.config.pipeline.georeferencer.max_wait_ns + 500'000'000;
+    if (!s.tagger.start(s.config.images, context, error)) return false;
+    s.tagging = true;
+  }
   if (!s.eo_log.open(eo_path, s.config.eo_format == EoFormat::kCsv ? eo_csv_header() : "", error)) {
     return false;
   }
@@ -644,9 +717,10 @@ bool Daemon::start(std::string& error) {
     s.watchdog_period_ns = watchdog_us * 1000 / 2;
     s.next_watchdog_ns = now_mono;
   }
-  std::fprintf(stderr, "georefd: started; EO log %s%s%s; receiver %s\n", eo_path.c_str(),
+  std::fprintf(stderr, "georefd: started; EO log %s%s%s; receiver %s%s%s\n", eo_path.c_str(),
                s.recording ? "; recording " : "", s.recording ? s.recording_path.c_str() : "",
-               s.config.port_path.c_str());
+               s.config.port_path.c_str(), s.tagging ? "; tagging images in " : "",
+               s.tagging ? s.config.images.directory.c_str() : "");
   sd_notify(0, "READY=1\nSTATUS=running");
   if (georef_allocation_count != nullptr) s.allocations_at_ready = georef_allocation_count();
   return true;
@@ -776,6 +850,7 @@ int Daemon::run() {
       sd_notify(0, "WATCHDOG=1");
       s.next_watchdog_ns = after + static_cast<std::int64_t>(s.watchdog_period_ns);
     }
+    s.feed_image_counts(after);
     if (s.input_ended && s.options.exit_on_input_end) s.stop = true;
   }
 
@@ -788,6 +863,12 @@ int Daemon::run() {
   s.advance_timer(end);
   if (s.recording) s.recorder.append_note(end, kNoteStop, "georefd stop");
   s.pipeline.finish();
+  // Every record is out: the tagger takes the last ones and the files already written.
+  if (s.tagging) {
+    s.tagger.stop();
+    s.next_image_feed_ns = 0;  // the final counts, whenever the last line went
+    s.feed_image_counts(mono_now());
+  }
   s.print_status();
   int code = 0;
   if (s.recording) {

@@ -2,6 +2,7 @@
 // ("buad") is an error at its own line instead of a silently ignored key.
 #include "georef/firmware/daemon_config.hpp"
 
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
@@ -473,6 +474,42 @@ void read_realtime(const Reader& r, DaemonConfig& c) {
       static_cast<int>(r.integer(t, "realtime", "sched_fifo_priority", 0, 0, 99));
 }
 
+void read_images(const Reader& r, DaemonConfig& c) {
+  const toml::table* t = r.section(
+      "images", {"enabled", "directory", "recursive", "match", "tolerance_s", "embed",
+                 "altitude_crs", "geoid_grid", "extensions", "queue", "window", "report"});
+  ImagesConfig& im = c.images;
+  im.enabled = r.flag(t, "images", "enabled", t != nullptr);
+  if (!im.enabled) return;
+  im.directory =
+      r.required_text(t, "images", "directory", "the folder where the camera writes its images");
+  im.recursive = r.flag(t, "images", "recursive", false);
+  im.match =
+      static_cast<ImagesMatch>(r.choice(t, "images", "match", {"auto", "sequence", "time"}, 0));
+  im.tolerance_s = r.number(t, "images", "tolerance_s", 0.0, 0.0, 60.0);
+  im.embed = r.flag(t, "images", "embed", false);
+  im.altitude_crs = r.text(t, "images", "altitude_crs", "");
+  im.geoid_grid = r.text(t, "images", "geoid_grid", "");
+  if (const toml::node* n = t->get("extensions"); n != nullptr) {
+    const toml::array* a = n->as_array();
+    const char* expected = "an array of file name extensions such as [\"jpg\", \"tif\"]";
+    if (a == nullptr || a->empty()) r.fail(*n, "images.extensions", expected);
+    im.extensions.clear();
+    for (const toml::node& e : *a) {
+      if (!e.is_string() || e.as_string()->get().empty()) r.fail(e, "images.extensions", expected);
+      std::string ext = e.as_string()->get();
+      if (ext[0] == '.') ext.erase(0, 1);
+      for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+      if (ext.empty() || ext.find('/') != std::string::npos)
+        r.fail(e, "images.extensions", expected);
+      im.extensions.push_back(ext);
+    }
+  }
+  im.queue = static_cast<std::size_t>(r.integer(t, "images", "queue", 1024, 16, 65536));
+  im.window = static_cast<std::size_t>(r.integer(t, "images", "window", 600, 16, 100000));
+  im.report = r.text(t, "images", "report", "");
+}
+
 void read_daemon(const Reader& r, DaemonConfig& c) {
   const toml::table* t = r.section("daemon", {"timer_period_ms"});
   c.timer_period_ns = r.integer(t, "daemon", "timer_period_ms", 10, 1, 1000) * 1'000'000;
@@ -496,7 +533,7 @@ ConfigResult parse_daemon_config(const std::string& text, const std::string& nam
     }
     const Reader r(root, name);
     r.check_sections({"receiver", "camera", "pps", "calibration", "frame", "navigation", "output",
-                      "recorder", "realtime", "daemon"});
+                      "recorder", "realtime", "daemon", "images"});
     DaemonConfig c;
     c.source_path = name;
     c.source_text = text;
@@ -511,6 +548,7 @@ ConfigResult parse_daemon_config(const std::string& text, const std::string& nam
     read_recorder(r, c);
     read_realtime(r, c);
     read_daemon(r, c);
+    read_images(r, c);
     // What only the whole configuration can tell (ranges across keys): the pipeline's own check.
     // A trial configuration of the pipeline (its own checks, with core's field names).
     struct NullSink final : core::EoSink {

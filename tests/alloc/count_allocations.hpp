@@ -9,4 +9,6 @@
 namespace georef::test {
 /// Allocations since process start (monotonic).
 std::size_t allocation_count();
+/// Allocations of the calling thread since it started.
+std::size_t thread_allocation_count();
 }  // namespace georef::test

@@ -4,6 +4,9 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 include(GoogleTest)
 
+# The hardware-in-the-loop twin of a camera (test_georefd_images).
+include(${CMAKE_CURRENT_SOURCE_DIR}/fake_camera.cmake)
+
 file(GLOB GEOREF_DAEMON_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(source IN LISTS GEOREF_DAEMON_TESTS)
   get_filename_component(name ${source} NAME_WE)
@@ -18,9 +21,11 @@ foreach(source IN LISTS GEOREF_DAEMON_TESTS)
     GEOREF_SIMSTREAM_PATH="$<TARGET_FILE:georef-simstream>"
     GEOREF_PLAY_PATH="$<TARGET_FILE:georef-play>"
     GEOREF_CLI_PATH="$<TARGET_FILE:georef>"
-    GEOREFD_ALLOC_COUNT_PATH="$<TARGET_FILE:georefd-alloc-count>")
+    GEOREFD_ALLOC_COUNT_PATH="$<TARGET_FILE:georefd-alloc-count>"
+    GEOREF_FAKE_CAMERA_PATH="$<TARGET_FILE:georef-fake-camera>")
   # The binaries these tests run.
-  add_dependencies(${name} georefd georefd-alloc-count georef-simstream georef-play georef)
+  add_dependencies(${name} georefd georefd-alloc-count georef-simstream georef-play georef
+                           georef-fake-camera)
   georef_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS daemon)
 endforeach()

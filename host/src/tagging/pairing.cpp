@@ -150,7 +150,7 @@ struct Alignment {
 // that maximises the summed weight of non-crossing pairs is the one of least cost (squared
 // residuals plus 1 for every element left unpaired).
 Alignment align(const std::vector<double>& te, const std::vector<double>& tf, const Clock& clock,
-                double tol) {
+                double tol, const std::vector<std::size_t>* exposures_before_file) {
   struct Edge {
     std::size_t i, j;
     double weight;
@@ -160,8 +160,10 @@ Alignment align(const std::vector<double>& te, const std::vector<double>& tf, co
     const double p = clock.predict(te[i]);
     for (auto it = std::lower_bound(tf.begin(), tf.end(), p - tol);
          it != tf.end() && *it <= p + tol; ++it) {
+      const auto j = static_cast<std::size_t>(it - tf.begin());
+      if (exposures_before_file != nullptr && i >= (*exposures_before_file)[j]) continue;
       const double q = (*it - p) / tol;
-      edges.push_back({i, static_cast<std::size_t>(it - tf.begin()), 2.0 - q * q});
+      edges.push_back({i, j, 2.0 - q * q});
     }
   }
   Alignment out;
@@ -207,7 +209,8 @@ Alignment align(const std::vector<double>& te, const std::vector<double>& tf, co
 }
 
 PairingResult pair_in_time(const std::vector<double>& te, const std::vector<double>& tf,
-                           double tolerance_s) {
+                           double tolerance_s,
+                           const std::vector<std::size_t>* exposures_before_file) {
   const std::size_t n = te.size();
   const std::size_t m = tf.size();
   PairingResult r;
@@ -247,7 +250,7 @@ PairingResult pair_in_time(const std::vector<double>& te, const std::vector<doub
   Alignment best;
   Clock best_clock;
   for (const Clock& clock : clocks) {
-    Alignment a = align(te, tf, clock, tau);
+    Alignment a = align(te, tf, clock, tau, exposures_before_file);
     if (a.score > best.score) {
       best = std::move(a);
       best_clock = clock;
@@ -275,9 +278,12 @@ PairingResult pair_in_time(const std::vector<double>& te, const std::vector<doub
 
 }  // namespace
 
-PairingResult pair_exposures(const std::vector<double>& exposure_utc_s,
-                             const std::vector<std::optional<double>>& file_time_s,
-                             const PairingOptions& options) {
+namespace {
+
+PairingResult pair(const std::vector<double>& exposure_utc_s,
+                   const std::vector<std::optional<double>>& file_time_s,
+                   const PairingOptions& options,
+                   const std::vector<std::size_t>* exposures_before_file) {
   for (std::size_t i = 1; i < exposure_utc_s.size(); ++i) {
     if (!(exposure_utc_s[i] > exposure_utc_s[i - 1])) {
       throw PairingError("exposure " + std::to_string(i + 1) +
@@ -302,7 +308,25 @@ PairingResult pair_exposures(const std::vector<double>& exposure_utc_s,
   if (!std::is_sorted(tf.begin(), tf.end())) {
     throw PairingError("image files must be given in capture-time order");
   }
-  return pair_in_time(exposure_utc_s, tf, options.tolerance_s);
+  return pair_in_time(exposure_utc_s, tf, options.tolerance_s, exposures_before_file);
+}
+
+}  // namespace
+
+PairingResult pair_exposures(const std::vector<double>& exposure_utc_s,
+                             const std::vector<std::optional<double>>& file_time_s,
+                             const PairingOptions& options) {
+  return pair(exposure_utc_s, file_time_s, options, nullptr);
+}
+
+PairingResult pair_exposures(const std::vector<double>& exposure_utc_s,
+                             const std::vector<std::optional<double>>& file_time_s,
+                             const PairingOptions& options,
+                             const std::vector<std::size_t>& exposures_before_file) {
+  if (exposures_before_file.size() != file_time_s.size()) {
+    throw PairingError("exposures_before_file: one count per file expected");
+  }
+  return pair(exposure_utc_s, file_time_s, options, &exposures_before_file);
 }
 
 }  // namespace georef::host::tagging

@@ -147,8 +147,13 @@ void fsync_path(const fs::path& path, bool directory) {
 // The tagged temporary file takes the target's place (fsync first: the rename must not reach the
 // disk before the data).
 void commit(const fs::path& tmp, const fs::path& target) {
-  fsync_path(tmp, false);
   std::error_code ec;
+  try {
+    fsync_path(tmp, false);
+  } catch (const TagError&) {
+    fs::remove(tmp, ec);  // its data may not be on disk: it must not take the target's place
+    throw;
+  }
   fs::rename(tmp, target, ec);
   if (ec) {
     fs::remove(tmp, ec);
@@ -220,7 +225,12 @@ EmbedResult embed(const fs::path& image, const ImageTags& tags) {
   const fs::path tmp = temporary_beside(image);
   std::error_code ec;
   fs::copy_file(image, tmp, fs::copy_options::overwrite_existing, ec);
-  if (ec) throw TagError(image.string() + ": cannot make a temporary copy: " + ec.message());
+  if (ec) {
+    // A copy cut short (a full disk) is no use to anyone: it goes.
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw TagError(image.string() + ": cannot make a temporary copy: " + ec.message());
+  }
   EmbedResult result;
   through_temporary(image, tmp, [&] {
     auto img = Exiv2::ImageFactory::open(tmp.string());

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "georef/core/decode/decoder_set.hpp"
 #include "georef/firmware/pipeline.hpp"
@@ -39,6 +40,28 @@ struct EdgeInputConfig {
 
 enum class EoFormat : std::uint8_t { kCsv, kJsonLines };
 
+/// How [images] pairs files with exposures (docs/tagging.md, "Pairing").
+enum class ImagesMatch : std::uint8_t { kAuto, kSequence, kTime };
+
+/// [images]: tagging in flight (docs/tagging.md, "In flight"). Read here, used by the image
+/// tagger (image_tagger.hpp); the folder and the CRS are checked when the daemon starts (a replay
+/// on the ground parses the same configuration and tags nothing).
+struct ImagesConfig {
+  bool enabled = false;
+  std::string directory;   ///< watched for new image files (inotify)
+  bool recursive = false;  ///< also the folders below it, and those created later
+  ImagesMatch match = ImagesMatch::kAuto;
+  double tolerance_s = 0.0;  ///< time pairing's largest residual (s); 0: automatic
+  bool embed = false;        ///< into the image (atomically) instead of an XMP sidecar
+  std::string altitude_crs;  ///< EXIF altitude's vertical reference (empty: ellipsoidal)
+  std::string geoid_grid;    ///< or a geoid grid file
+  /// File name extensions taken as images (lower case, without the dot).
+  std::vector<std::string> extensions = {"jpg", "jpeg", "tif", "tiff", "dng", "png"};
+  std::size_t queue = 1024;  ///< EO records waiting for the tagger (fixed at start)
+  std::size_t window = 600;  ///< exposures re-paired at each arrival
+  std::string report;        ///< a CSV of every file and exposure, written at stop (optional)
+};
+
 /// The default of [receiver] read_batch_ms (docs/performance.md, "georefd": what it saves; 200 ms
 /// rather than 100 since a drain reads on past a full tty line buffer).
 inline constexpr std::int64_t kDefaultReadBatchNs = 200'000'000;
@@ -70,6 +93,9 @@ struct DaemonConfig {
   std::string feed_socket_path;  ///< empty: no live feed
   unsigned int feed_socket_mode = 0660;
   double status_interval_s = 60.0;  ///< 0: only on SIGUSR1
+
+  // [images]
+  ImagesConfig images;
 
   // [recorder]
   bool recorder_enabled = true;

@@ -63,4 +63,13 @@ PairingResult pair_exposures(const std::vector<double>& exposure_utc_s,
                              const std::vector<std::optional<double>>& file_time_s,
                              const PairingOptions& options);
 
+/// The same with causality (in flight, live_pairing.hpp): file j can only come from the first
+/// exposures_before_file[j] exposures, those whose pulse came before the file appeared. With
+/// regular intervals a shift of every file to the next exposure explains the time stamps as well
+/// as the true pairs whenever the newest exposure's file has not come yet; this rules it out.
+PairingResult pair_exposures(const std::vector<double>& exposure_utc_s,
+                             const std::vector<std::optional<double>>& file_time_s,
+                             const PairingOptions& options,
+                             const std::vector<std::size_t>& exposures_before_file);
+
 }  // namespace georef::host::tagging
