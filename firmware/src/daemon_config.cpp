@@ -506,7 +506,7 @@ void read_images(const Reader& r, DaemonConfig& c) {
     }
   }
   im.queue = static_cast<std::size_t>(r.integer(t, "images", "queue", 1024, 16, 65536));
-  im.window = static_cast<std::size_t>(r.integer(t, "images", "window", 600, 16, 100000));
+  im.window = static_cast<std::size_t>(r.integer(t, "images", "window", 300, 16, 100000));
   im.report = r.text(t, "images", "report", "");
 }
 

@@ -1,7 +1,8 @@
 // Tagging speed (docs/performance.md, "Host: tagging"): a 20 MB JPEG made by cjpeg
 // (libjpeg-turbo-progs) from noise, then per image: reading its capture time, writing an XMP
 // sidecar (tags_from_eo + write_sidecar, fsync'ed), and embedding (temporary copy of the whole
-// image, tag, fsync, rename). A program that prints its figures, not a unit test.
+// image, tag, fsync, rename); and the cost of one in-flight pairing update (live_pairing.hpp) with
+// a full window. A program that prints its figures, not a unit test.
 //   bench_tagging [SIDECARS=50] [EMBEDS=10] [DIR=/tmp]
 #include <chrono>
 #include <cstdio>
@@ -17,6 +18,7 @@
 #include "georef/core/geodetic.hpp"
 #include "georef/core/units.hpp"
 #include "georef/host/tagging/image_tags.hpp"
+#include "georef/host/tagging/live_pairing.hpp"
 #include "georef/host/tagging/tag_writer.hpp"
 
 namespace {
@@ -118,5 +120,32 @@ int main(int argc, char** argv) {
   std::printf("  embed (atomic)   %4d images  %7.3f s  %8.1f images/s  (%.0f MB/s)\n", embeds,
               embed_s, embeds / embed_s, embeds * mb / embed_s);
   fs::remove_all(dir);
+
+  // In flight: each arrival re-pairs the window. A flight of 3000 exposures at 1 s with the
+  // camera clock 2 h off, a file per exposure; the updates after the window has filled are timed.
+  for (const std::size_t window : {150u, 300u, 600u, 2000u}) {
+    ht::LivePairingOptions options;
+    options.window = window;
+    ht::LivePairing live(options);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> jitter(-0.1, 0.1);
+    double t = 1.7e9;
+    double timed_s = 0.0;
+    std::size_t timed = 0;
+    for (std::size_t i = 0; i < window + 300; ++i) {
+      const auto host_ns = static_cast<std::int64_t>((t - 1.7e9) * 1e9);
+      live.add_exposure(t, host_ns);
+      live.add_file(t + 7203.25 + jitter(rng) * 0.01, host_ns + 500'000'000);
+      const auto u0 = std::chrono::steady_clock::now();
+      live.update();
+      if (i >= window) {
+        timed_s += since(u0);
+        ++timed;
+      }
+      t += 1.0 + jitter(rng);
+    }
+    std::printf("  live pairing     window %4zu  %7.3f ms per update (%zu updates, %zu paired)\n",
+                window, 1e3 * timed_s / static_cast<double>(timed), timed, live.counts().paired);
+  }
   return 0;
 }

@@ -49,17 +49,16 @@ class TaggingFullDisk : public ::testing::Test {
     }
     mounted_ = true;
     // A small real JPEG (cjpeg of a 16x16 PPM), made outside the tmpfs and copied in.
-    const fs::path ppm = fs::temp_directory_path() / ("georef_full_disk_" +
-                                                      std::to_string(::getpid()) + ".ppm");
+    const fs::path ppm =
+        fs::temp_directory_path() / ("georef_full_disk_" + std::to_string(::getpid()) + ".ppm");
     {
       std::ofstream f(ppm, std::ios::binary);
       f << "P6\n16 16\n255\n";
       for (int i = 0; i < 16 * 16 * 3; ++i) f.put(static_cast<char>(i * 7));
     }
     image_ = dir_ / "IMG_0001.JPG";
-    ASSERT_EQ(std::system(("cjpeg -outfile '" + image_.string() + "' '" + ppm.string() + "'")
-                              .c_str()),
-              0)
+    ASSERT_EQ(
+        std::system(("cjpeg -outfile '" + image_.string() + "' '" + ppm.string() + "'").c_str()), 0)
         << "cjpeg (libjpeg-turbo-progs)";
     fs::remove(ppm);
     original_ = read_file_bytes(image_);

@@ -19,3 +19,9 @@ foreach(source ${GEOREF_TRAJECTORY_TESTS})
   georef_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS host)
 endforeach()
+# The recording-events test writes a georefd-like recording (the recorder), decodes its
+# navigation, and takes its flight from the simulator.
+target_link_libraries(test_trajectory_recording_events PRIVATE georef_recorder)
+target_compile_definitions(test_trajectory_recording_events PRIVATE
+  GEOREF_SIMSTREAM_EXE="$<TARGET_FILE:georef-simstream>")
+add_dependencies(test_trajectory_recording_events georef-simstream)

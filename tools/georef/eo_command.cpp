@@ -1,5 +1,6 @@
 #include "georef/eo_command.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -8,12 +9,15 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "georef/core/gps_week.hpp"
 #include "georef/core/units.hpp"
 #include "georef/firmware/calibration_file.hpp"
 #include "georef/firmware/eo_csv.hpp"
+#include "georef/firmware/pipeline.hpp"
+#include "georef/firmware/recording_replay.hpp"
 #include "georef/host/project/atomic_write.hpp"
 #include "georef/host/trajectory/csv_trajectory.hpp"
 #include "georef/host/trajectory/event_times.hpp"
@@ -22,6 +26,7 @@
 #include "georef/host/trajectory/sbet_nav.hpp"
 #include "georef/host/trajectory/smrmsg.hpp"
 #include "georef/host/trajectory/trajectory_error.hpp"
+#include "georef/recorded_setup.hpp"
 
 namespace georef::tools {
 namespace {
@@ -34,8 +39,9 @@ struct EoOptions {
   std::string smrmsg;
   std::string calibration;
   std::vector<double> origin;  // lat, lon (deg)
-  double camera_delay_ms = 0.0;
-  double exposure_ms = 0.0;
+  // Unset: a recording's configured values, else 0.
+  std::optional<double> camera_delay_ms;
+  std::optional<double> exposure_ms;
   std::string out = "eo.csv";
   std::optional<int> gps_week;
   std::string format = "auto";
@@ -52,10 +58,21 @@ struct UsageError : std::runtime_error {
 struct CsvSink : core::EoSink {
   explicit CsvSink(host::project::AtomicFile& f) : file(f) {}
   host::project::AtomicFile& file;
+  // Events from a recording: its event numbers, index = this run's number - 1. The images keep
+  // the numbers of the real-time EO log even where events without a GPS time were left out.
+  const std::vector<std::uint32_t>* event_numbers = nullptr;
   std::uint64_t records = 0, posed = 0, flagged = 0;
   void on_eo(const core::EoRecord& r) override {
     char row[4096];
-    const std::size_t n = firmware::format_eo_csv_row(r, row, sizeof row);
+    std::size_t n = 0;
+    if (event_numbers != nullptr && r.event_number >= 1 &&
+        r.event_number <= event_numbers->size()) {
+      core::EoRecord renumbered = r;
+      renumbered.event_number = (*event_numbers)[r.event_number - 1];
+      n = firmware::format_eo_csv_row(renumbered, row, sizeof row);
+    } else {
+      n = firmware::format_eo_csv_row(r, row, sizeof row);
+    }
     std::fwrite(row, 1, n, file.file());
     std::fputc('\n', file.file());
     ++records;
@@ -76,6 +93,101 @@ std::string sow_text(core::GpsTime t) {
   std::snprintf(text, sizeof text, "week %d %.3f s", static_cast<int>(wt.week),
                 static_cast<double>(wt.ns_of_week) * 1e-9);
   return text;
+}
+
+// The events of a georefd recording, replayed through the on-board pipeline as `georef replay`
+// does, with the camera delay and exposure the daemon was configured with.
+struct RecordedEvents {
+  std::vector<core::GpsTime> t_pulse;        // event order
+  std::vector<std::uint32_t> event_numbers;  // the recording's numbers, beside t_pulse
+  std::uint64_t without_time = 0;            // left out: no GPS time (kClockNone)
+  std::uint32_t first_without_time = 0;      // the first of them (event number; 0: none)
+  core::DurationNs camera_delay_ns = 0, exposure_ns = 0;
+};
+
+// Keeps each EO record's pulse time: the mapped host edge or the receiver mark, i.e. exactly the
+// time the real-time EO log prints as pulse_time_s.
+struct PulseTimeSink : core::EoSink {
+  struct Event {
+    std::uint32_t number;
+    core::GpsTime t_pulse;
+    bool has_time;
+  };
+  std::vector<Event> events;
+  void on_eo(const core::EoRecord& r) override {
+    events.push_back({r.event_number, r.t_pulse, (r.flags & core::eo_flag::kClockNone) == 0});
+  }
+};
+
+// Every EO record of the recording, replayed with what the daemon ran with, in event order.
+std::vector<PulseTimeSink::Event> replay_pulse_times(const std::string& path,
+                                                     const firmware::DaemonConfig& recorded) {
+  PulseTimeSink sink;
+  // The pipeline holds its decoders and history inline: on the heap, as georef replay has it.
+  auto pipeline = std::make_unique<firmware::Pipeline>();
+  if (const core::ConfigCheck c = pipeline->configure(recorded.pipeline, sink); !c.ok()) {
+    throw std::runtime_error(path + ": recorded configuration: " + c.field + ": expected " +
+                             c.expected);
+  }
+  firmware::rec::RecordingReader reader;
+  std::string error;
+  if (!reader.open(path, &error)) throw std::runtime_error(path + ": " + error);
+  firmware::RecordedLines lines;
+  lines.timer_period_ns = recorded.timer_period_ns;
+  firmware::replay_recording(reader, *pipeline, lines);
+  std::stable_sort(sink.events.begin(), sink.events.end(),
+                   [](const auto& a, const auto& b) { return a.number < b.number; });
+  return std::move(sink.events);
+}
+
+RecordedEvents recorded_events(const std::string& path) {
+  const std::optional<firmware::DaemonConfig> recorded = recorded_daemon_config(path);
+  if (!recorded) {
+    throw std::runtime_error(
+        path +
+        ": the recording holds no georefd configuration (camera source, clock, delays); "
+        "`georef replay --origin LAT,LON` gives its EO log, which serves as --events");
+  }
+  RecordedEvents out;
+  out.camera_delay_ns = recorded->pipeline.georeferencer.camera_delay_ns;
+  out.exposure_ns = recorded->pipeline.georeferencer.exposure_ns;
+  for (const PulseTimeSink::Event& e : replay_pulse_times(path, *recorded)) {
+    if (!e.has_time) {  // a trajectory cannot place an event without a GPS time
+      if (out.without_time++ == 0) out.first_without_time = e.number;
+      continue;
+    }
+    // The georeferencer takes events in time order, as from a CSV.
+    if (!out.t_pulse.empty() && e.t_pulse < out.t_pulse.back()) {
+      throw std::runtime_error(path + ": event " + std::to_string(e.number) + ": its pulse time " +
+                               sow_text(e.t_pulse) + " is before the previous event's");
+    }
+    out.t_pulse.push_back(e.t_pulse);
+    out.event_numbers.push_back(e.number);
+  }
+  if (out.t_pulse.empty()) {
+    throw std::runtime_error(
+        path + ": the recording has no camera event with a GPS time" +
+        (out.without_time > 0 ? " (" + std::to_string(out.without_time) + " without one)" : ""));
+  }
+  return out;
+}
+
+// Where the camera delay and exposure came from, and what was left out, for the summary.
+std::string events_summary(const EoOptions& o, const RecordedEvents& r) {
+  const double delay_ms = o.camera_delay_ms.value_or(static_cast<double>(r.camera_delay_ns) * 1e-6);
+  const double exposure_ms = o.exposure_ms.value_or(static_cast<double>(r.exposure_ns) * 1e-6);
+  char text[200];
+  std::snprintf(text, sizeof text,
+                "\n  events from the recording: camera delay %.6g ms (%s), exposure %.6g ms (%s)",
+                delay_ms, o.camera_delay_ms ? "as given" : "recorded", exposure_ms,
+                o.exposure_ms ? "as given" : "recorded");
+  std::string out = text;
+  if (r.without_time > 0) {
+    out += "; " + std::to_string(r.without_time) +
+           " without a GPS time left out (the first: event " +
+           std::to_string(r.first_without_time) + ")";
+  }
+  return out;
 }
 
 std::vector<core::NavSample> read_trajectory(const EoOptions& o, bool sbet,
@@ -143,7 +255,11 @@ int run_eo(const EoOptions& o) {
     }
     std::string summary;
     const std::vector<core::NavSample> samples = read_trajectory(o, sbet, week, summary);
-    const std::vector<core::GpsTime> events = ht::read_event_times(o.events, week);
+    // A recording: its events and the camera timing the daemon had; a CSV: the times alone.
+    std::optional<RecordedEvents> recorded;
+    if (is_recording(o.events)) recorded = recorded_events(o.events);
+    const std::vector<core::GpsTime> events =
+        recorded ? recorded->t_pulse : ht::read_event_times(o.events, week);
     // L's origin: as given, else the trajectory's first point (said in the summary).
     if (o.origin.empty()) {
       config.origin_lat_rad = samples.front().position.lat_rad;
@@ -152,8 +268,12 @@ int run_eo(const EoOptions& o) {
       config.origin_lat_rad = core::deg_to_rad(o.origin[0]);
       config.origin_lon_rad = core::deg_to_rad(o.origin[1]);
     }
-    config.camera_delay_ns = std::llround(o.camera_delay_ms * 1e6);
-    config.exposure_ns = std::llround(o.exposure_ms * 1e6);
+    config.camera_delay_ns = o.camera_delay_ms ? std::llround(*o.camera_delay_ms * 1e6)
+                             : recorded        ? recorded->camera_delay_ns
+                                               : 0;
+    config.exposure_ns = o.exposure_ms ? std::llround(*o.exposure_ms * 1e6)
+                         : recorded    ? recorded->exposure_ns
+                                       : 0;
     config.grid_enabled = o.grid;
     config.interpolation.max_gap_ns = std::llround(o.max_gap_ms * 1e6);
     config.interpolation.max_extrapolation_ns = std::llround(o.max_extrapolation_ms * 1e6);
@@ -161,6 +281,7 @@ int run_eo(const EoOptions& o) {
     host::project::AtomicFile file(o.out);
     std::fprintf(file.file(), "%s\n", firmware::eo_csv_header());
     CsvSink sink(file);
+    if (recorded) sink.event_numbers = &recorded->event_numbers;
     ht::GeoreferenceCounters counters;
     try {
       counters = ht::georeference_trajectory(samples, events, config, sink);
@@ -176,12 +297,13 @@ int run_eo(const EoOptions& o) {
     file.commit();
     std::fprintf(stderr,
                  "%s: %s (%s): %llu navigation samples (%llu rejected), %llu events, L origin "
-                 "%.9f, %.9f deg\n  -> %llu EO records, %llu with pose, %llu flagged -> %s\n",
+                 "%.9f, %.9f deg%s\n  -> %llu EO records, %llu with pose, %llu flagged -> %s\n",
                  me, o.trajectory.c_str(), summary.c_str(),
                  static_cast<unsigned long long>(counters.samples),
                  static_cast<unsigned long long>(counters.samples_rejected),
                  static_cast<unsigned long long>(counters.events),
                  core::rad_to_deg(config.origin_lat_rad), core::rad_to_deg(config.origin_lon_rad),
+                 recorded ? events_summary(o, *recorded).c_str() : "",
                  static_cast<unsigned long long>(sink.records),
                  static_cast<unsigned long long>(sink.posed),
                  static_cast<unsigned long long>(sink.flagged), o.out.c_str());
@@ -212,7 +334,10 @@ void add_eo_command(CLI::App& app) {
                   "the trajectory: an SBET (17 float64 per record) or a CSV export (columns by "
                   "name, degrees, ellipsoidal heights, GPS seconds of week)");
   cmd->add_option("--events", o->events,
-                  "CSV of the camera pulse times: gps_week,time_s (or time_s with --gps-week)");
+                  "the camera events: a CSV of pulse times (gps_week,time_s, or time_s with "
+                  "--gps-week); a georefd EO log (its pulse_gps_week,pulse_time_s); or a georefd "
+                  "recording (.grec: its camera edges or receiver marks replayed with the "
+                  "configuration it recorded, which also gives the camera delay and exposure)");
   cmd->add_option("--smrmsg", o->smrmsg,
                   "the SBET's SMRMSG accuracy file: sigmas interpolated to each record");
   cmd->add_option("--calibration", o->calibration,
@@ -221,8 +346,10 @@ void add_eo_command(CLI::App& app) {
                   "local frame L origin LAT,LON (deg); default: the trajectory's first point")
       ->delimiter(',')
       ->expected(2);
-  cmd->add_option("--camera-delay-ms", o->camera_delay_ms, "pulse to exposure start, ms");
-  cmd->add_option("--exposure-ms", o->exposure_ms, "exposure time, ms");
+  cmd->add_option("--camera-delay-ms", o->camera_delay_ms,
+                  "pulse to exposure start, ms; default: a recording's configured delay, else 0");
+  cmd->add_option("--exposure-ms", o->exposure_ms,
+                  "exposure time, ms; default: a recording's configured exposure, else 0");
   cmd->add_option("--gps-week", o->gps_week,
                   "full GPS week of the times (required for an SBET, whose times are seconds of "
                   "week; for CSVs without a gps_week column)");

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,7 @@
 #include "georef/firmware/pipeline.hpp"
 #include "georef/firmware/recording_replay.hpp"
 #include "georef/host/project/csv_table.hpp"
+#include "georef/recorded_setup.hpp"
 
 namespace georef::tools {
 namespace {
@@ -70,55 +72,6 @@ void read_calibration(const std::string& path, core::CameraMount& mount) {
   mount = *cal.mount;
 }
 
-// The configuration georefd recorded at its start (and the calibration file beside it): a replay
-// without --origin runs with exactly what the daemon ran with.
-struct RecordedSetup {
-  std::string config_name, config_text;
-  std::string calibration_name, calibration_text;
-};
-
-firmware::CalibrationText recorded_calibration(const std::string& path, void* context) {
-  const auto& setup = *static_cast<const RecordedSetup*>(context);
-  firmware::CalibrationText out;
-  if (setup.calibration_text.empty()) {
-    out.error = path + ": not in the recording (the daemon recorded no calibration file)";
-    return out;
-  }
-  out.ok = true;
-  out.text = setup.calibration_text;
-  return out;
-}
-
-bool recorded_daemon_config(const std::string& path, firmware::DaemonConfig& out) {
-  firmware::rec::RecordingReader reader;
-  std::string error;
-  if (!reader.open(path, &error)) throw Failure(path + ": " + error);
-  RecordedSetup setup;
-  firmware::rec::Record record;
-  // The blobs come first; stop at the first input record.
-  while (reader.next(record)) {
-    if (record.kind == firmware::rec::RecordKind::kBlob) {
-      if (record.channel == static_cast<std::uint16_t>(firmware::rec::BlobKind::kConfig) &&
-          setup.config_text.empty()) {
-        setup.config_name = record.name;
-        setup.config_text = record.text;
-      } else if (record.channel ==
-                 static_cast<std::uint16_t>(firmware::rec::BlobKind::kCalibration)) {
-        setup.calibration_name = record.name;
-        setup.calibration_text = record.text;
-      }
-    } else if (record.kind != firmware::rec::RecordKind::kNote) {
-      break;
-    }
-  }
-  if (setup.config_text.empty()) return false;
-  const firmware::ConfigResult parsed = firmware::parse_daemon_config(
-      setup.config_text, path + ": recorded " + setup.config_name, &recorded_calibration, &setup);
-  if (!parsed.config) throw Failure(parsed.error);
-  out = *parsed.config;
-  return true;
-}
-
 std::vector<core::GpsTime> read_events(const std::string& path) {
   const CsvTable t = CsvTable::read(path);
   const std::size_t week = t.column("gps_week"), tow = t.column("time_s");
@@ -156,22 +109,13 @@ int finish_replay(const ReplayOptions& o, CsvSink& sink, const std::filesystem::
   return sink.records == 0 ? 3 : 0;
 }
 
-bool is_recording(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (f == nullptr) return false;
-  unsigned char magic[8] = {};
-  const bool ok = std::fread(magic, 1, 8, f) == 8;
-  std::fclose(f);
-  static const unsigned char kMagic[8] = {0x89, 'G', 'R', 'E', 'C', '\r', '\n', 0x1A};
-  return ok && std::equal(magic, magic + 8, kMagic);
-}
-
 int run_replay(const ReplayOptions& o) {
   firmware::PipelineConfig config;
   const bool recording = is_recording(o.capture);
-  firmware::DaemonConfig recorded;
-  const bool use_recorded =
-      recording && o.origin.empty() && recorded_daemon_config(o.capture, recorded);
+  // Without --origin a recording is replayed with the configuration it recorded, if it has one.
+  std::optional<firmware::DaemonConfig> recorded;
+  if (recording && o.origin.empty()) recorded = recorded_daemon_config(o.capture);
+  const bool use_recorded = recorded.has_value();
   if (!use_recorded && o.origin.empty()) {
     throw Failure("--origin LAT,LON is needed (" +
                   std::string(recording ? "the recording holds no georefd configuration"
@@ -199,10 +143,10 @@ int run_replay(const ReplayOptions& o) {
   config.events_from_marks = recording ? o.marks_only : events.empty();
   firmware::RecordedLines lines;
   if (use_recorded) {
-    config = recorded.pipeline;
-    lines.timer_period_ns = recorded.timer_period_ns;
+    config = recorded->pipeline;
+    lines.timer_period_ns = recorded->timer_period_ns;
   }
-  const bool json_lines = use_recorded && recorded.eo_format == firmware::EoFormat::kJsonLines;
+  const bool json_lines = use_recorded && recorded->eo_format == firmware::EoFormat::kJsonLines;
 
   Capture capture;
   if (!recording) {

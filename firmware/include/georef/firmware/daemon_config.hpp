@@ -58,7 +58,7 @@ struct ImagesConfig {
   /// File name extensions taken as images (lower case, without the dot).
   std::vector<std::string> extensions = {"jpg", "jpeg", "tif", "tiff", "dng", "png"};
   std::size_t queue = 1024;  ///< EO records waiting for the tagger (fixed at start)
-  std::size_t window = 600;  ///< exposures re-paired at each arrival
+  std::size_t window = 300;  ///< exposures re-paired at each arrival
   std::string report;        ///< a CSV of every file and exposure, written at stop (optional)
 };
 

@@ -27,9 +27,9 @@ namespace georef::host::tagging {
 struct LivePairingOptions {
   PairingOptions pairing;
   /// Exposures (and files) re-paired at each update: the most recent this many. At least 16.
-  /// 600 is 10 minutes at one image a second: a clock fit over that span, and an update of a few
-  /// milliseconds.
-  std::size_t window = 600;
+  /// 300 is 5 minutes at one image a second: a clock fit (drift included) over that span, and an
+  /// update of ~6 ms (docs/performance.md, "Host: tagging"; the cost grows as window^1.6).
+  std::size_t window = 300;
   /// A file takes part only this long after it appeared (ns of host time, see update()): long
   /// enough for the EO of its own exposure to have come (georefd: the georeferencer's max_wait
   /// and a margin). Until then an exposure's file that came before its EO would be paired with
