@@ -75,8 +75,8 @@ grep -q 'warning: --no-plausibility' "$W/skip.err" || fail "--no-plausibility: n
 echo ok
 ]=] plausibility_cli $<TARGET_FILE:georef> ${CMAKE_CURRENT_BINARY_DIR}/calibration-plausibility)
 set_tests_properties(calibration.plausibility_cli PROPERTIES LABELS host TIMEOUT 300)
-# The 512 mm image coordinate of issue 17 (a typing error on a 230 mm format): refused when the
-# project is read, with its file:line, before any adjustment (exit 1, nothing written).
+# The 512 mm image coordinate of issue 17 (a typing error on a 230 mm format): named with its
+# file:line when the project is read, before any adjustment, and left out.
 add_test(NAME calibration.outside_format_cli
          COMMAND bash -c [=[
 set -u
@@ -90,16 +90,18 @@ rm -rf "$W" && mkdir -p "$W" || fail mkdir
 "$G" simulate --preset pavia --out "$W/sim" > /dev/null || fail simulate
 awk -F, -v OFS=, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "x_mm") c = i } NR == 2 { $c = "512.0" } { print }' "$W/sim/image_points.csv" > "$W/ip.csv" || fail awk
 mv "$W/ip.csv" "$W/sim/image_points.csv"
+# Named on stderr with file:line, left out, and the run goes on: the calibration is written, and
+# gross_errors.csv lists the point.
 for cmd in calibrate at; do
   "$G" $cmd "$W/sim" -q > "$W/$cmd.out" 2> "$W/$cmd.err"
   rc=$?
   cat "$W/$cmd.err"
-  [ $rc -eq 1 ] || fail "$cmd: exit $rc, expected 1"
-  [ "$(wc -l < "$W/$cmd.err")" -eq 1 ] || fail "$cmd: not one line on stderr"
-  grep -Eq "image_points.csv:2: point '[^']+' in image '[^']+' at \(512\.000, -?[0-9.]+\) mm lies outside the 230\.0 x 230\.0 mm format of camera.json" "$W/$cmd.err" || fail "$cmd: message"
+  [ $rc -eq 0 ] || fail "$cmd: exit $rc, expected 0"
+  grep -Eq "image_points.csv:2: point '[^']+' in image '[^']+' at \(512\.000, -?[0-9.]+\) mm lies outside the 230\.0 x 230\.0 mm format of camera.json: left out" "$W/$cmd.err" || fail "$cmd: message"
 done
-[ ! -e "$W/sim/calibration" ] || fail "a calibration folder was written"
-[ ! -e "$W/sim/at" ] || fail "an at folder was written"
+[ -e "$W/sim/calibration/calibration.json" ] || fail "no calibration written"
+grep -q "^outside-format,.*,512.0000," "$W/sim/calibration/gross_errors.csv" || fail "gross_errors.csv"
+grep -q "^outside-format,.*,512.0000," "$W/sim/at/gross_errors.csv" || fail "at/gross_errors.csv"
 echo ok
 ]=] outside_format_cli $<TARGET_FILE:georef> ${CMAKE_CURRENT_BINARY_DIR}/calibration-outside-format)
 set_tests_properties(calibration.outside_format_cli PROPERTIES LABELS host TIMEOUT 300)

@@ -316,14 +316,7 @@ INSTANTIATE_TEST_SUITE_P(
                   "image_points.csv:3: point 'G1' measured twice in image '101' (first at line 2)"},
         Malformed{"image_points.csv", "image,point,x_mm,y_mm\n101,G1,1,nan\n",
                   "image_points.csv:2: column 'y_mm': 'nan' is not a number"},
-        // Outside the 230 x 230 mm format by more than its 1 mm margin (the 512 mm typing error),
-        // and just inside the margin (116 mm: accepted, see OutsideFormatMargin).
-        Malformed{"image_points.csv", "image,point,x_mm,y_mm\n101,G1,1,2\n102,G1,512.0,21\n",
-                  "image_points.csv:3: point 'G1' in image '102' at (512.000, 21.000) mm lies "
-                  "outside the 230.0 x 230.0 mm format of camera.json"},
-        Malformed{"image_points.csv", "image,point,x_mm,y_mm\n101,G1,1,-116.5\n",
-                  "image_points.csv:2: point 'G1' in image '101' at (1.000, -116.500) mm lies "
-                  "outside the 230.0 x 230.0 mm format of camera.json"},
+        // (Outside the format: left out, not refused: OutsideFormatIsLeftOutAndNamed.)
         Malformed{"image_points.csv", "image,point,x_mm,y_mm\n101,,1,2\n",
                   "image_points.csv:2: column 'point': empty"},
         // ground_points.csv
@@ -371,6 +364,29 @@ INSTANTIATE_TEST_SUITE_P(
         Malformed{
             "project.json", R"({"origin": {"lat_deg": 45, "lon_deg": 9, "h_m": 100}})",
             "project.json: 'origin.h_m': the frame's origin is on the ellipsoid (0 or absent)"}));
+
+TEST(ProjectRead, OutsideFormatIsLeftOutAndNamed) {
+  // Outside the 230 x 230 mm format by more than its 1 mm margin: the 512 mm typing error, and
+  // 116.5 mm (1.5 mm beyond the edge). Named with file:line, left out, the rest read.
+  TempFolder t;
+  const fs::path dir = t.small_with(
+      "image_points.csv", "image,point,x_mm,y_mm\n101,G1,1,2\n102,G1,512.0,21\n101,G2,1,-116.5\n");
+  const Project p = read_project(dir);
+  ASSERT_EQ(p.image_points.size(), 1u);
+  EXPECT_DOUBLE_EQ(p.image_points[0].x_mm, 1.0);
+  ASSERT_EQ(p.left_out.size(), 2u);
+  EXPECT_EQ(p.left_out[0].image, "102");
+  EXPECT_EQ(p.left_out[0].point, "G1");
+  EXPECT_DOUBLE_EQ(p.left_out[0].x_mm, 512.0);
+  EXPECT_EQ(p.left_out[0].message,
+            (dir / "image_points.csv").string() +
+                ":3: point 'G1' in image '102' at (512.000, 21.000) mm lies outside "
+                "the 230.0 x 230.0 mm format of camera.json: left out");
+  EXPECT_EQ(p.left_out[1].message,
+            (dir / "image_points.csv").string() +
+                ":4: point 'G2' in image '101' at (1.000, -116.500) mm lies outside "
+                "the 230.0 x 230.0 mm format of camera.json: left out");
+}
 
 TEST(ProjectRead, OutsideFormatMargin) {
   // 115.9 mm from the centre of a 230 mm format: 0.9 mm beyond the edge, inside the margin.

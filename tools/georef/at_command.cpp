@@ -12,6 +12,7 @@
 #include "georef/core/units.hpp"
 #include "georef/host/calibration/at.hpp"
 #include "georef/host/calibration/data_snooping.hpp"
+#include "georef/host/calibration/gross_errors.hpp"
 #include "georef/host/calibration/report.hpp"
 #include "georef/host/project/atomic_write.hpp"
 
@@ -31,6 +32,7 @@ struct AtCommandOptions {
   bool force = false;
   bool quiet = false;
   bool snoop = false;
+  bool no_screening = false;
   double snoop_critical = hc::kDefaultCriticalW;  // given: implies snoop
   double snoop_alpha = 0.0;  // with snoop_alpha_given: implies snoop, sets the critical value
   bool snoop_alpha_given = false;
@@ -125,12 +127,24 @@ int run_at_command(const AtCommandOptions& o) {
           snooping.critical_w, it.max_abs_w, it.worst.c_str(), it.rejected, it.seconds);
       std::fflush(stdout);  // a large block's rounds take seconds: show them as they come
     };
+    // Gross errors out first (docs/calibration.md, "Gross errors"): named on stderr, left out.
+    hc::GrossErrorOptions gross;
+    gross.enabled = !o.no_screening;
+    hc::GrossErrorResult screened = hc::remove_gross_errors(p, at_options, solver, gross);
+    for (const hp::LeftOutImagePoint& w : p.left_out) {
+      std::fprintf(stderr, "%s: warning: %s\n", me, w.message.c_str());
+    }
+    for (const hc::GrossError& e : screened.removed) {
+      std::fprintf(stderr, "%s: warning: %s\n", me, hc::describe(e).c_str());
+    }
     std::optional<hc::SnoopingResult> snooped;
     std::optional<hc::AtResult> plain;
     if (o.snoop) {
-      snooped.emplace(hc::snoop(p, at_options, solver, snooping, progress));
+      snooped.emplace(hc::snoop(screened.project, at_options, solver, snooping, progress));
+    } else if (screened.clean_at) {
+      plain.emplace(std::move(*screened.clean_at));
     } else {
-      plain.emplace(hc::run_at(p, at_options, solver));
+      plain.emplace(hc::run_at(screened.project, at_options, solver));
     }
     const hc::AtResult& r = snooped ? snooped->at : *plain;
     // An AT that did not converge has no EO to hand on: say why, write nothing.
@@ -147,6 +161,7 @@ int run_at_command(const AtCommandOptions& o) {
       hp::write_eo_csv(tmp / "eo.csv", r.eo, hp::frame_note(p));
       hp::write_checkpoints_csv(tmp / "checkpoints.csv", r.checkpoints, hp::frame_note(p));
       hp::write_summary_json(tmp / "summary.json", r.summary);
+      hc::write_gross_errors_csv(tmp / "gross_errors.csv", p.left_out, screened.removed);
       if (snooped) {
         hc::write_rejected_csv(tmp / "rejected.csv", snooped->rejections);
         hc::write_untestable_csv(tmp / "untestable.csv", snooped->untestable);
@@ -164,6 +179,12 @@ int run_at_command(const AtCommandOptions& o) {
           snooped->iterations, snooped->rejected_image_points, static_cast<long>(inseparable),
           snooped->rejected_control_points, snooped->untestable.size(), snooping.min_redundancy,
           snooped->max_abs_w, snooped->converged ? "" : " (stopped: iteration limit)");
+    }
+    if (!p.left_out.empty() || !screened.removed.empty()) {
+      std::printf(
+          "gross errors: %zu image points outside the format and %zu found by the robust "
+          "first pass (%d reweighting rounds, robust scale %.2f um) left out\n",
+          p.left_out.size(), screened.removed.size(), screened.rounds, screened.scale_um);
     }
     std::printf("AT: %s\n", r.solution.message.c_str());
     std::printf(
@@ -227,6 +248,9 @@ void add_at_command(CLI::App& app) {
       "after this many rounds (default 30) also reject, in one round, every observation above "
       "critical that no more significant one shares an image or point with (large blocks: "
       "otherwise one round per observation near the critical value); implies --snoop");
+  cmd->add_flag("--no-screening", o->no_screening,
+                "keep image points the robust first pass finds to be gross errors (they are "
+                "named and left out by default; docs/calibration.md)");
   cmd->add_flag("--force", o->force, "replace a non-empty --out folder");
   cmd->add_flag("--quiet,-q", o->quiet, "no per-iteration progress");
   cmd->callback([o, critical, alpha, per_component, inseparable, local_maxima]() {

@@ -12,6 +12,7 @@
 #include "georef/core/units.hpp"
 #include "georef/host/calibration/at.hpp"
 #include "georef/host/calibration/evaluate.hpp"
+#include "georef/host/calibration/gross_errors.hpp"
 #include "georef/host/calibration/methods.hpp"
 #include "georef/host/calibration/plausibility.hpp"
 #include "georef/host/calibration/report.hpp"
@@ -47,6 +48,7 @@ struct CalibrateOptions {
   double max_lever_arm_m = hc::kDefaultMaxLeverArmM;
   double max_height_offset_m = hc::kDefaultMaxHeightOffsetM;
   bool no_plausibility = false;
+  bool no_screening = false;
   bool force = false;
   bool quiet = false;
 };
@@ -231,7 +233,24 @@ int run_calibrate(const CalibrateOptions& o) {
     } else {
       check_heights(sp, mo, o.max_height_offset_m);
     }
-    const hc::MethodRun run = hc::run_method(method, sp.selected, mo);
+    // Gross errors out first (docs/calibration.md, "Gross errors"): named on stderr, left out of
+    // the selection and of the whole block (the evaluation's forward intersections); the clean
+    // AT is the methods' own, reused.
+    hc::GrossErrorOptions gross;
+    gross.enabled = !o.no_screening;
+    hc::GrossErrorResult screened = hc::remove_gross_errors(sp.selected, hc::method_at_options(mo),
+                                                            hc::method_at_solver(mo), gross);
+    for (const hp::LeftOutImagePoint& w : sp.selected.left_out) {
+      std::fprintf(stderr, "%s: warning: %s\n", me, w.message.c_str());
+    }
+    for (const hc::GrossError& e : screened.removed) {
+      std::fprintf(stderr, "%s: warning: %s\n", me, hc::describe(e).c_str());
+    }
+    hc::MethodCache cache;
+    if (screened.clean_at)
+      cache.at = std::make_shared<const hc::AtResult>(std::move(*screened.clean_at));
+    const hp::Project full = hc::without_gross_errors(sp.full, screened.removed);
+    const hc::MethodRun run = hc::run_method(method, screened.project, mo, &cache);
     // A result that did not converge is no calibration a daemon may load: nothing is written.
     if (!run.not_converged.empty()) {
       throw std::runtime_error(run.not_converged +
@@ -243,17 +262,23 @@ int run_calibrate(const CalibrateOptions& o) {
     cal.project = o.dir;
     const auto t1 = std::chrono::steady_clock::now();
     // The seed's test: the calibration applied to the navigation of the whole block.
-    const hc::Evaluation ev = hc::evaluate(sp.full, cal, cal.method);
+    const hc::Evaluation ev = hc::evaluate(full, cal, cal.method);
     const auto t2 = std::chrono::steady_clock::now();
 
     hc::ReportInput report;
     report.title = "georef calibrate: " + cal.method + " of " + o.dir;
-    report.project = &sp.full;
+    report.project = &full;
     report.calibration = cal;
     report.summary = ev.summary;
     report.checkpoints = ev.checkpoints;
     report.two_step = run.two_step.get();
     report.notes.push_back(run.note + ".");
+    if (!sp.selected.left_out.empty() || !screened.removed.empty()) {
+      report.notes.push_back(
+          "warning: gross errors left out: " + std::to_string(sp.selected.left_out.size()) +
+          " image points outside the format, " + std::to_string(screened.removed.size()) +
+          " found by the robust first pass (gross_errors.csv lists them).");
+    }
     if (run.two_step) {
       const hc::TwoStepResult& t = *run.two_step;
       report.notes.push_back(std::string("Two-step weights: ") + hc::to_string(t.weights) +
@@ -283,6 +308,7 @@ int run_calibrate(const CalibrateOptions& o) {
       hp::write_eo_csv(tmp / "eo.csv", run.at->eo, hp::frame_note(sp.full));
       hp::write_checkpoints_csv(tmp / "checkpoints.csv", ev.checkpoints, hp::frame_note(sp.full));
       hp::write_summary_json(tmp / "summary.json", ev.summary);
+      hc::write_gross_errors_csv(tmp / "gross_errors.csv", sp.selected.left_out, screened.removed);
       hp::write_file_atomically(tmp / "report.html", hc::format_report_html(report));
     });
     for (const std::string& w : run.warnings) std::printf("warning: %s\n", w.c_str());
@@ -378,6 +404,9 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_option("--max-lever-arm-m", o->max_lever_arm_m,
                   "plausibility: stop when the estimated lever arm is longer than this")
       ->capture_default_str();
+  cmd->add_flag("--no-screening", o->no_screening,
+                "keep image points the robust first pass finds to be gross errors (they are "
+                "named and left out by default; docs/calibration.md)");
   cmd->add_flag("--no-plausibility", o->no_plausibility,
                 "skip both plausibility checks (a warning is printed)");
   cmd->add_flag("--force", o->force, "replace a non-empty --out folder");

@@ -24,17 +24,30 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// The AT of `selected`, computed once per cache.
-std::shared_ptr<const AtResult> cached_at(const hp::Project& selected, const MethodOptions& o,
-                                          MethodCache* cache) {
-  if (cache != nullptr && cache->at) return cache->at;
+}  // namespace
+
+AtOptions method_at_options(const MethodOptions& o) {
   AtOptions at_options;
   at_options.nominal_mount = o.nominal_mount;
+  return at_options;
+}
+
+bundle::Options method_at_solver(const MethodOptions& o) {
   // The factor is kept for the two-step's propagated covariance (cross-image AT covariances).
   bundle::Options solver = o.solver;
   solver.keep_factor = true;
   solver.compute_pose_covariance = true;  // the two-step weights by the EO covariances
-  auto at = std::make_shared<const AtResult>(run_at(selected, at_options, solver));
+  return solver;
+}
+
+namespace {
+
+// The AT of `selected`, computed once per cache.
+std::shared_ptr<const AtResult> cached_at(const hp::Project& selected, const MethodOptions& o,
+                                          MethodCache* cache) {
+  if (cache != nullptr && cache->at) return cache->at;
+  auto at =
+      std::make_shared<const AtResult>(run_at(selected, method_at_options(o), method_at_solver(o)));
   if (cache != nullptr) cache->at = at;
   return at;
 }

@@ -664,17 +664,19 @@ Project read_project(const fs::path& folder) {
     }
     // A point outside the image cannot have been measured in it: a typing error, a wrong unit
     // or a wrong camera. Left in, one such point ruins the adjustment (a 512 mm coordinate on a
-    // 230 mm format: an AT stopped at its iteration limit, a lever arm of 30 m). The margin of
-    // 1 mm (70 pixels of 14 um) leaves measurements at the very edge alone.
+    // 230 mm format: an AT stopped at its iteration limit, a lever arm of 30 m); it is named and
+    // left out, before any adjustment. The margin of 1 mm (70 pixels of 14 um) leaves
+    // measurements at the very edge alone.
     if (std::fabs(ip.x_mm) > half_w_mm + kFormatMargin_mm ||
         std::fabs(ip.y_mm) > half_h_mm + kFormatMargin_mm) {
-      char what[200];
+      char what[240];
       std::snprintf(what, sizeof what,
                     "point '%s' in image '%s' at (%.3f, %.3f) mm lies outside the %.1f x %.1f mm "
-                    "format of camera.json",
+                    "format of camera.json: left out",
                     point.c_str(), image.c_str(), ip.x_mm, ip.y_mm, p.camera.io.format_w_mm,
                     p.camera.io.format_h_mm);
-      throw ProjectError(t.where(r) + ": " + what);
+      p.left_out.push_back({image, point, ip.x_mm, ip.y_mm, t.where(r) + ": " + what});
+      continue;
     }
     p.image_points.push_back(ip);
   }
@@ -693,6 +695,7 @@ Project keep_images(const Project& project, const std::vector<bool>& keep) {
   out.origin = project.origin;
   out.frame = project.frame;
   out.crs = project.crs;
+  out.left_out = project.left_out;
   out.ground_points = project.ground_points;
   out.points = project.points;
   std::vector<std::size_t> remap(project.images.size(), Point::npos);

@@ -85,7 +85,8 @@ PY
 # untestable.csv, one progress line per test round, a summary line; a bad critical value is usage.
 "$G" simulate --preset pavia --out "$W/blunders" --nav-correlation-s 0.001 --blunders 0.01 \
     > /dev/null || fail "simulate --blunders"
-"$G" at "$W/blunders" --snoop --out "$W/snoop" > "$W/snoop.log" 2>&1 || { cat "$W/snoop.log"; fail "at --snoop"; }
+# (--no-screening: the robust first pass would take most of them out before the snooping.)
+"$G" at "$W/blunders" --snoop --no-screening --out "$W/snoop" > "$W/snoop.log" 2>&1 || { cat "$W/snoop.log"; fail "at --snoop"; }
 for f in eo.csv checkpoints.csv summary.json rejected.csv untestable.csv; do
   [ -s "$W/snoop/$f" ] || fail "at --snoop: no $f"
 done
@@ -94,6 +95,12 @@ head -1 "$W/snoop/rejected.csv" | grep -q '^iteration,kind,image,point,component
 rejected=$(($(grep -c '' "$W/snoop/rejected.csv") - 1))
 [ "$rejected" -ge 40 ] || fail "at --snoop: $rejected rejections for ~47 blunders"
 grep -q '^  snooping  1: ' "$W/snoop.log" || fail "at --snoop: no progress lines"
+# By default the robust first pass finds them first (gross_errors.csv), the snooping the rest.
+"$G" at "$W/blunders" --snoop -q --out "$W/screened" > "$W/screened.log" 2>&1 || { cat "$W/screened.log"; fail "at --snoop (screened)"; }
+gross=$(grep -c '^robust-residual,' "$W/screened/gross_errors.csv")
+snooped=$(($(grep -c '' "$W/screened/rejected.csv") - 1))
+[ $((gross + snooped)) -ge 40 ] || fail "at: $gross gross errors + $snooped rejections for ~47 blunders"
+[ "$gross" -ge 30 ] || fail "at: the robust first pass found only $gross of ~47 blunders"
 grep -q '^data snooping: ' "$W/snoop.log" || fail "at --snoop: no summary line"
 "$G" at "$W/blunders" --snoop-critical 0 -q > /dev/null 2> "$W/snoop-usage.err"
 [ $? -eq 2 ] || fail "--snoop-critical 0: exit"

@@ -64,6 +64,11 @@ struct MethodOptions {
 
 /// Work that methods on the same selection share (the AT, the two-step start). Pass the same
 /// cache only for the same `selected` project and the same nominal mount and solver options.
+/// The AT options and solver options the methods' AT is made with: an AT made with these (by
+/// remove_gross_errors, gross_errors.hpp) may go into MethodCache::at.
+AtOptions method_at_options(const MethodOptions& o);
+bundle::Options method_at_solver(const MethodOptions& o);
+
 struct MethodCache {
   std::shared_ptr<const AtResult> at;
   std::shared_ptr<const TwoStepResult> two_step;  ///< diagonal weights

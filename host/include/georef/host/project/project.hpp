@@ -113,6 +113,17 @@ struct ProjectCrs {
   std::string description;                          ///< Crs::describe(), for messages and files
 };
 
+/// An image point of image_points.csv that the project does not use.
+struct LeftOutImagePoint {
+  std::string image;
+  std::string point;
+  double x_mm = 0.0;
+  double y_mm = 0.0;
+  /// One line: "image_points.csv:LINE: point 'P' in image 'I' at (x, y) mm lies outside the
+  /// W x H mm format of camera.json: left out".
+  std::string message;
+};
+
 struct Project {
   std::filesystem::path folder;
   Camera camera;
@@ -126,6 +137,9 @@ struct Project {
   /// Things that are legal but probably not meant (an image without image points, a tie point in
   /// fewer than two images, a ground point in no image), one line each.
   std::vector<std::string> warnings;
+  /// Image points left out when the project was read: a measurement outside the image cannot
+  /// have been made in it (docs/calibration.md, "Gross errors"). Selections keep the list.
+  std::vector<LeftOutImagePoint> left_out;
 
   std::unordered_map<std::string, std::size_t> image_index;  ///< image id -> images
   std::unordered_map<std::string, std::size_t> point_index;  ///< point id -> points
