@@ -27,7 +27,14 @@ foreach(source IN LISTS GEOREF_DAEMON_TESTS)
   add_dependencies(${name} georefd georefd-alloc-count georef-simstream georef-play georef
                            georef-fake-camera)
   georef_warnings(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS daemon)
+  if(name STREQUAL "test_georefd_images_kill")
+    # It reads the sidecars with exiv2; its fsync'ed rewrites of 4 MB images would stall the other
+    # daemon tests' recorders (as test_tagging_kill's did): alone.
+    target_link_libraries(${name} PRIVATE PkgConfig::EXIV2)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS daemon RUN_SERIAL TRUE)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS daemon)
+  endif()
 endforeach()
 
 # georefd with every heap allocation counted (the steady state must have none). Not under ASan,
