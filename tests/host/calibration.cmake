@@ -105,6 +105,39 @@ grep -q "^outside-format,.*,512.0000," "$W/sim/at/gross_errors.csv" || fail "at/
 echo ok
 ]=] outside_format_cli $<TARGET_FILE:georef> ${CMAKE_CURRENT_BINARY_DIR}/calibration-outside-format)
 set_tests_properties(calibration.outside_format_cli PROPERTIES LABELS host TIMEOUT 300)
+# --start (issue 17): the seed's one-step with a single control point has no two-step to start
+# from (the AT is rank deficient); it runs from the nominal mount or from a calibration.json, and
+# the two from the same mount agree; the two-step has no start to give.
+add_test(NAME calibration.start_cli
+         COMMAND bash -c [=[
+set -u
+G=$1
+W=$2
+fail() {
+  echo "FAIL: $*"
+  exit 1
+}
+rm -rf "$W" && mkdir -p "$W" || fail mkdir
+"$G" simulate --preset pavia --out "$W/sim" > /dev/null || fail simulate
+c=$(awk -F, 'NR > 1 && $3 == "control" { print $1; exit }' "$W/sim/ground_points.csv")
+"$G" calibrate "$W/sim" --method one-step --control "$c" -q --out "$W/none" > /dev/null 2> "$W/none.err"
+[ $? -eq 1 ] || fail "one control point, two-step start: exit"
+grep -q -- "--start nominal" "$W/none.err" || fail "the failure does not name --start"
+"$G" calibrate "$W/sim" --method one-step --control "$c" --start nominal -q --out "$W/nominal" > "$W/nominal.out" 2>&1 || { cat "$W/nominal.out"; fail "--start nominal"; }
+"$G" calibrate "$W/sim" --method one-step --control "$c" --start "$W/nominal/calibration.json" -q --out "$W/file" > "$W/file.out" 2>&1 || { cat "$W/file.out"; fail "--start FILE"; }
+# From its own result the adjustment stays there: the same boresight within 1e-6 deg (1 ugon;
+# its sigmas are 0.7-0.9 mgon) and lever arm within 1e-5 m.
+values() { awk '/"boresight_opk_deg"|"lever_arm_m"/ { n = 3; next } n > 0 { gsub(/[ ,]/, ""); print; n-- }' "$1"; }
+paste <(values "$W/nominal/calibration.json") <(values "$W/file/calibration.json") | awk '
+  { d = $1 - $2; if (d < 0) d = -d; if (d > (NR <= 3 ? 1e-6 : 1e-5)) bad = 1; n++ }
+  END { exit (n == 6 && !bad) ? 0 : 1 }' || fail "the start from its own result moved"
+"$G" calibrate "$W/sim" --method two-step --start nominal -q --out "$W/x" 2> "$W/two.err"
+[ $? -eq 2 ] && [ "$(wc -l < "$W/two.err")" -eq 1 ] && [ ! -e "$W/x" ] || fail "--start with two-step: not a usage error"
+"$G" calibrate "$W/sim" --method one-step --start "$W/nowhere.json" -q --out "$W/x" 2> "$W/bad.err"
+[ $? -eq 2 ] && grep -q -- "--start: .*nowhere.json" "$W/bad.err" || fail "--start missing file"
+echo ok
+]=] start_cli $<TARGET_FILE:georef> ${CMAKE_CURRENT_BINARY_DIR}/calibration-start)
+set_tests_properties(calibration.start_cli PROPERTIES LABELS host TIMEOUT 300)
 # Options a method cannot use are refused (exit 2, one line), never silently ignored (issue 17).
 add_test(NAME calibration.refused_options_cli
          COMMAND bash -c [=[

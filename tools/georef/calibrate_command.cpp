@@ -43,6 +43,7 @@ struct CalibrateOptions {
   std::string strip_drift = "none";
   std::vector<double> lever_prior_m;
   double lever_prior_sigma_m = 0.01;
+  std::string start = "two-step";
   std::string self_calibrate;
   bool no_eo_sigmas = false;
   double max_lever_arm_m = hc::kDefaultMaxLeverArmM;
@@ -158,6 +159,27 @@ hc::MethodOptions method_options(const CalibrateOptions& o, std::string* method)
     throw hp::ProjectError("--lever-prior-sigma-m: expected a sigma > 0 (metres)");
   }
   m.lever_prior_sigma_m = o.lever_prior_sigma_m;
+  // The start of the mount methods (the seed's experiments start some from the nominal mount):
+  // the two-step of the same selection, the nominal mount, or a calibration.json.
+  if (o.start != "two-step") {
+    if (*method == "two-step" || *method == "two-step-full") {
+      throw hp::ProjectError(
+          "--start: the two-step has no start (it is the closed-form first "
+          "step); --start goes with one-step, one-step-corr and two-step-corr");
+    }
+    if (o.start == "nominal") {
+      m.start = m.nominal_mount;
+      if (m.lever_prior_b_m) m.start->lever_b = *m.lever_prior_b_m;
+    } else {
+      // A calibration.json (the minimal hand-written one will do): its mount.
+      try {
+        m.start = hp::read_calibration_json(o.start).mount();
+      } catch (const hp::ProjectError& e) {
+        throw hp::ProjectError(std::string("--start: ") + e.what() +
+                               " (expected two-step, nominal or a calibration.json)");
+      }
+    }
+  }
   if (!(o.max_lever_arm_m > 0.0) || !std::isfinite(o.max_lever_arm_m)) {
     throw hp::ProjectError("--max-lever-arm-m: expected a length > 0 (metres)");
   }
@@ -381,6 +403,11 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_option("--strip-drift", o->strip_drift,
                   "one-step: GNSS errors per strip: none, shift (3 per strip) or drift (shift + "
                   "drift, 6 per strip)")
+      ->capture_default_str();
+  cmd->add_option("--start", o->start,
+                  "where one-step, one-step-corr and two-step-corr start: two-step (the two-step "
+                  "estimate of the same selection), nominal (--boresight-deg, the lever arm 0 or "
+                  "--lever-prior-m) or a calibration.json")
       ->capture_default_str();
   cmd->add_option("--lever-prior-m", o->lever_prior_m,
                   "one-step: a measured lever arm X,Y,Z (m, body frame) as a pseudo-observation")

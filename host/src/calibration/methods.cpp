@@ -120,7 +120,9 @@ core::CameraMount mount_start(const std::string& method, const hp::Project& sele
     throw CalibrationError(method +
                            " starts from the two-step estimate of the same block, which "
                            "failed (" +
-                           e.what() + "); give it another start");
+                           e.what() +
+                           "); give it another start (--start nominal or --start "
+                           "calibration.json)");
   }
 }
 
