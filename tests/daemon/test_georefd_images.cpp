@@ -201,7 +201,9 @@ TEST_F(GeorefdImages, FakeCameraOffClockWithSkippedFramesAndATestShot) {
 
   // The same images tagged on the ground from the EO log: the same pairs. (`georef tag` comes
   // with the calibration build, which the sanitizer build leaves out.)
-  if (run({kGeoref, "tag", "--help"}, setup_.dir + "/tag-help.log") != 0) return;
+  // (Without the subcommand CLI11 answers `tag --help` with the main help, exit 0.)
+  run({kGeoref, "tag", "--help"}, setup_.dir + "/tag-help.log");
+  if (slurp(setup_.dir + "/tag-help.log").find("IMAGES_DIR") == std::string::npos) return;
   const std::string ground = setup_.dir + "/ground";
   fs::create_directories(ground);
   for (const CameraLogRow& shot : shots)

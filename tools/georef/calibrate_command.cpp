@@ -11,6 +11,7 @@
 
 #include "georef/core/units.hpp"
 #include "georef/host/calibration/at.hpp"
+#include "georef/host/calibration/correlation_check.hpp"
 #include "georef/host/calibration/evaluate.hpp"
 #include "georef/host/calibration/gross_errors.hpp"
 #include "georef/host/calibration/methods.hpp"
@@ -296,10 +297,24 @@ int run_calibrate(const CalibrateOptions& o) {
     report.two_step = run.two_step.get();
     report.notes.push_back(run.note + ".");
     if (!sp.selected.left_out.empty() || !screened.removed.empty()) {
-      report.notes.push_back(
-          "warning: gross errors left out: " + std::to_string(sp.selected.left_out.size()) +
+      report.warnings.push_back(
+          "Gross errors left out: " + std::to_string(sp.selected.left_out.size()) +
           " image points outside the format, " + std::to_string(screened.removed.size()) +
           " found by the robust first pass (gross_errors.csv lists them).");
+    }
+    // Checks that warn (docs/calibration.md): the methods that take the navigation errors as
+    // white get the autocorrelation test of the two-step's discrepancies (for the one-step, those
+    // of its start).
+    if (method == "two-step" || method == "two-step-full" || method == "one-step") {
+      const hc::TwoStepResult* ts = run.two_step ? run.two_step.get() : cache.two_step.get();
+      if (ts != nullptr) {
+        const hc::CorrelationCheck check =
+            hc::check_navigation_correlation(screened.project, *ts, method);
+        if (check.correlated) {
+          std::fprintf(stderr, "%s: warning: %s\n", me, check.warning.c_str());
+          report.warnings.push_back(check.warning);
+        }
+      }
     }
     if (run.two_step) {
       const hc::TwoStepResult& t = *run.two_step;

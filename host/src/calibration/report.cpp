@@ -268,6 +268,7 @@ std::string html_page_begin(const std::string& title, const std::string& extra_c
     << "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:2px "
        "8px;text-align:right}th{background:#eee}td.l,th.l{text-align:left}\n"
     << "svg.plot{display:block;margin:1em 0}\n"
+    << "div.warnings{border:2px solid #b35900;background:#fff4e6;padding:0 1em;margin:1em 0}\n"
     << extra_css << "</style>\n</head>\n<body>\n";
   return o.str();
 }
@@ -286,6 +287,11 @@ std::string format_report_html(const ReportInput& in) {
   std::ostringstream o;
   o << html_page_begin(in.title);
   o << "<h1>" << esc(in.title) << "</h1>\n";
+  if (!in.warnings.empty()) {
+    o << "<div class=\"warnings\" id=\"warnings\">\n<h2>Warnings</h2>\n<ul>\n";
+    for (const std::string& w : in.warnings) o << "<li>" << esc(w) << "</li>\n";
+    o << "</ul>\n</div>\n";
+  }
   for (const std::string& n : in.notes) o << "<p class=\"note\">" << esc(n) << "</p>\n";
 
   if (in.calibration) {

@@ -27,7 +27,10 @@ struct ReportInput {
   project::Summary summary;
   std::vector<project::CheckpointRow> checkpoints;
   const TwoStepResult* two_step = nullptr;  ///< discrepancy plot when given
-  std::vector<std::string> notes;           ///< free lines (what was run, warnings)
+  std::vector<std::string> notes;           ///< free lines (what was run)
+  /// What the user must read before trusting the result (a box at the top of the page): gross
+  /// errors left out, navigation errors that look correlated, ... One line each.
+  std::vector<std::string> warnings;
 };
 
 /// The HTML text.
