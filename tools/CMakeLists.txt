@@ -37,7 +37,8 @@ if(GEOREF_BUILD_CALIBRATION)
   target_sources(georef PRIVATE georef/simulate_command.cpp georef/at_command.cpp
                                 georef/calibrate_command.cpp georef/evaluate_command.cpp
                                 georef/experiment_command.cpp georef/import_command.cpp
-                                georef/export_command.cpp georef/tag_command.cpp)
+                                georef/export_command.cpp georef/tag_command.cpp
+                                georef/montecarlo_command.cpp)
   target_link_libraries(georef PRIVATE georef_host_project georef_host_calibration
                                        georef_host_interchange georef_host_tagging)
   target_compile_definitions(georef PRIVATE GEOREF_CLI_CALIBRATION=1)

@@ -138,6 +138,28 @@ paste <(values "$W/nominal/calibration.json") <(values "$W/file/calibration.json
 echo ok
 ]=] start_cli $<TARGET_FILE:georef> ${CMAKE_CURRENT_BINARY_DIR}/calibration-start)
 set_tests_properties(calibration.start_cli PROPERTIES LABELS host TIMEOUT 300)
+# georef montecarlo (issue 17): the table on a simulated block; bad options are usage errors.
+add_test(NAME calibration.montecarlo_cli
+         COMMAND bash -c [=[
+set -u
+G=$1
+W=$2
+fail() {
+  echo "FAIL: $*"
+  exit 1
+}
+rm -rf "$W" && mkdir -p "$W" || fail mkdir
+"$G" simulate --preset pavia --out "$W/sim" --nav-correlation-s 0.001 > /dev/null || fail simulate
+"$G" montecarlo "$W/sim" --runs 8 -q > "$W/mc.out" 2>&1 || { cat "$W/mc.out"; fail "montecarlo"; }
+cat "$W/mc.out"
+grep -q "^parameter  *truth  *RMS error  *mean sigma  *ratio  *beyond 3 sigma" "$W/mc.out" || fail "no table"
+[ "$(grep -c '^boresight_\|^lever_' "$W/mc.out")" -eq 6 ] || fail "not six parameters"
+grep -q "8 runs (0 failed)" "$W/mc.out" || fail "runs"
+"$G" montecarlo "$W/sim" --method at -q 2> "$W/bad.err"; [ $? -eq 2 ] || fail "--method at: exit"
+"$G" montecarlo "$W/sim" --correlation-s 100 -q 2> "$W/bad.err"; [ $? -eq 2 ] || fail "--correlation-s with two-step: exit"
+echo ok
+]=] montecarlo_cli $<TARGET_FILE:georef> ${CMAKE_CURRENT_BINARY_DIR}/calibration-montecarlo)
+set_tests_properties(calibration.montecarlo_cli PROPERTIES LABELS host TIMEOUT 300)
 # Options a method cannot use are refused (exit 2, one line), never silently ignored (issue 17).
 add_test(NAME calibration.refused_options_cli
          COMMAND bash -c [=[

@@ -1,6 +1,6 @@
 // georef: the host command line: decode, replay and eo (the on-board data, a post-processed
 // trajectory), and with the calibration built (GEOREF_CLI_CALIBRATION) simulate, at, calibrate,
-// evaluate, experiment, import, export and tag.
+// evaluate, experiment, montecarlo, import, export and tag.
 #include <CLI/CLI.hpp>
 
 #include "georef/decode_command.hpp"
@@ -13,6 +13,7 @@
 #include "georef/experiment_command.hpp"
 #include "georef/export_command.hpp"
 #include "georef/import_command.hpp"
+#include "georef/montecarlo_command.hpp"
 #include "georef/simulate_command.hpp"
 #include "georef/tag_command.hpp"
 #endif
@@ -30,6 +31,7 @@ int main(int argc, char** argv) {
   georef::tools::add_calibrate_command(app);
   georef::tools::add_evaluate_command(app);
   georef::tools::add_experiment_command(app);
+  georef::tools::add_montecarlo_command(app);
   georef::tools::add_import_command(app);
   georef::tools::add_export_command(app);
   georef::tools::add_tag_command(app);

@@ -1,0 +1,181 @@
+#include "georef/montecarlo_command.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "georef/core/units.hpp"
+#include "georef/host/calibration/at.hpp"
+#include "georef/host/calibration/monte_carlo.hpp"
+#include "georef/host/project/project.hpp"
+
+namespace georef::tools {
+namespace {
+
+namespace hc = host::calibration;
+namespace hp = host::project;
+
+struct MonteCarloCommandOptions {
+  std::string dir;
+  std::string method = "two-step";
+  int runs = 30;
+  std::uint64_t seed = 1;
+  double truth_correlation_s = 0.0;
+  double correlation_s = 0.0;
+  std::vector<double> nav_position_sigma_m;
+  std::vector<double> nav_attitude_sigma_mgon;
+  std::string strips, images, control;
+  bool quiet = false;
+};
+
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+hc::MonteCarloOptions options_of(const MonteCarloCommandOptions& o) {
+  hc::MonteCarloOptions m;
+  m.method = o.method;
+  if (o.method == "at" || std::find(hc::method_names().begin(), hc::method_names().end(),
+                                    o.method) == hc::method_names().end()) {
+    throw UsageError("--method: '" + o.method +
+                     "', expected two-step, two-step-full, one-step, one-step-corr or "
+                     "two-step-corr");
+  }
+  if (o.runs < 2) throw UsageError("--runs: at least 2");
+  if (!(o.truth_correlation_s >= 0.0) || !std::isfinite(o.truth_correlation_s)) {
+    throw UsageError("--truth-correlation-s: expected T >= 0 (seconds)");
+  }
+  const bool corr = o.method == "one-step-corr" || o.method == "two-step-corr";
+  if (o.correlation_s != 0.0) {
+    if (!corr) {
+      throw UsageError(
+          "--correlation-s is the model of one-step-corr and two-step-corr; the "
+          "truth's is --truth-correlation-s");
+    }
+    if (!(o.correlation_s > 0.0)) throw UsageError("--correlation-s: expected T > 0 (seconds)");
+    m.method_options.correlation_time_s = o.correlation_s;
+  }
+  // The sigmas: the truth's and the model's (one-step and the -corr methods weigh by them).
+  if (!o.nav_position_sigma_m.empty()) {
+    if (o.nav_position_sigma_m.size() != 3) throw UsageError("--nav-position-sigma-m: E,N,U");
+    for (int k = 0; k < 3; ++k) m.truth.sigma[k] = o.nav_position_sigma_m[k];
+  }
+  if (!o.nav_attitude_sigma_mgon.empty()) {
+    if (o.nav_attitude_sigma_mgon.size() != 3) throw UsageError("--nav-attitude-sigma-mgon: R,P,H");
+    for (int k = 0; k < 3; ++k)
+      m.truth.sigma[3 + k] = core::mgon_to_rad(o.nav_attitude_sigma_mgon[k]);
+  }
+  m.method_options.navigation.sigma = m.truth.sigma;
+  m.truth.correlation_time_s = o.truth_correlation_s;
+  m.runs = o.runs;
+  m.seed = o.seed;
+  if (const std::string bad = hc::check(m.truth); !bad.empty()) throw UsageError(bad);
+  return m;
+}
+
+int run_montecarlo(const MonteCarloCommandOptions& o) {
+  const char* me = "georef montecarlo";
+  try {
+    const hc::MonteCarloOptions mo = options_of(o);
+    std::vector<int> strips;
+    std::vector<std::string> images, control;
+    bool selection_error = false;
+    try {
+      if (!o.strips.empty()) strips = hp::parse_strip_list(o.strips, "--strips");
+      if (!o.images.empty()) images = hp::parse_id_list(o.images, "--images");
+      if (!o.control.empty()) control = hp::parse_id_list(o.control, "--control");
+    } catch (const hp::ProjectError& e) {
+      throw UsageError(e.what());
+    }
+    const hc::SelectedProject sp =
+        hc::read_selected_project(o.dir, strips, images, control, &selection_error);
+    const auto t0 = std::chrono::steady_clock::now();
+    const hc::MonteCarloResult r = hc::monte_carlo(sp.selected, mo, [&](int run, int runs) {
+      if (!o.quiet && (run % 10 == 0 || run == runs)) {
+        std::fprintf(stderr, "  run %d of %d (%.1f s)\n", run, runs,
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      }
+    });
+    char model[64];
+    std::snprintf(model, sizeof model, "correlated, T = %.0f s", o.truth_correlation_s);
+    std::printf("%s: %s on %s, %d runs (%d failed); navigation errors of the truth: %s\n", me,
+                o.method.c_str(), o.dir.c_str(), r.runs, r.failed,
+                o.truth_correlation_s > 0.0 ? model : "white");
+    std::printf("%-16s %14s %12s %12s %7s %15s\n", "parameter", "truth", "RMS error", "mean sigma",
+                "ratio", "beyond 3 sigma");
+    double worst = 0.0;
+    std::string worst_name;
+    for (const hc::MonteCarloParameter& p : r.parameters) {
+      const bool angle = p.unit == "mgon";
+      std::printf("%-16s %10.*f %-3s %8.*f %-3s %8.*f %-3s %7.2f %13.1f %%\n", p.name.c_str(),
+                  angle ? 6 : 4, p.truth, angle ? "deg" : "m", angle ? 3 : 4, p.rms_error,
+                  p.unit.c_str(), angle ? 3 : 4, p.mean_sigma, p.unit.c_str(), p.ratio,
+                  100.0 * p.beyond_3_sigma);
+      const double off = std::max(p.ratio, p.ratio > 0.0 ? 1.0 / p.ratio : 0.0);
+      if (off > worst) {
+        worst = off;
+        worst_name = p.name;
+      }
+    }
+    if (r.runs - r.failed < 2) throw std::runtime_error("fewer than 2 runs succeeded");
+    // With N runs the ratio itself scatters by about 1 / sqrt(2 N).
+    const double spread = 1.0 / std::sqrt(2.0 * (r.runs - r.failed));
+    if (worst <= 1.25 + 2.0 * spread) {
+      std::printf(
+          "the reported sigmas are honest (ratios within 0.8-1.25, give or take %.2f for "
+          "%d runs)\n",
+          spread, r.runs - r.failed);
+    } else {
+      std::printf("the reported sigmas are NOT honest: %s is off by a factor %.2f\n",
+                  worst_name.c_str(), worst);
+    }
+    return 0;
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "%s: %s\n", me, e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: %s\n", me, e.what());
+    return 1;
+  }
+}
+
+}  // namespace
+
+void add_montecarlo_command(CLI::App& app) {
+  auto o = std::make_shared<MonteCarloCommandOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "montecarlo",
+      "Runs a calibration method on noisy copies of the project's own geometry (the AT as the "
+      "truth, the two-step mount) and compares the errors with the sigmas the method reports: "
+      "are they honest for this block and this noise model? docs/calibration.md. Exit 0 ok, 1 "
+      "failure, 2 usage.");
+  cmd->add_option("DIR", o->dir, "the project folder")->required();
+  cmd->add_option("--method", o->method,
+                  "two-step, two-step-full, one-step, one-step-corr or two-step-corr")
+      ->capture_default_str();
+  cmd->add_option("--runs", o->runs, "number of noisy copies (>= 2)")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "random seed")->capture_default_str();
+  cmd->add_option("--truth-correlation-s", o->truth_correlation_s,
+                  "correlation time of the simulated navigation errors (s; 0: white)")
+      ->capture_default_str();
+  cmd->add_option("--correlation-s", o->correlation_s,
+                  "the model's T for one-step-corr and two-step-corr (default 600 s)");
+  cmd->add_option("--nav-position-sigma-m", o->nav_position_sigma_m,
+                  "E,N,U sigmas of the navigation errors, where nav.csv has none (m)")
+      ->delimiter(',');
+  cmd->add_option("--nav-attitude-sigma-mgon", o->nav_attitude_sigma_mgon,
+                  "roll,pitch,heading sigmas, where nav.csv has none (mgon)")
+      ->delimiter(',');
+  cmd->add_option("--strips", o->strips, "only these strips, e.g. 1,3-5");
+  cmd->add_option("--images", o->images, "only these images");
+  cmd->add_option("--control", o->control, "these ground points are control, the rest check");
+  cmd->add_flag("--quiet,-q", o->quiet, "no progress");
+  cmd->callback([o]() { throw CLI::RuntimeError(run_montecarlo(*o)); });
+}
+
+}  // namespace georef::tools
