@@ -60,7 +60,7 @@ TEST(GeorefdImagesKill, FiftyKillsWhileTaggingLeaveEveryImageAndSidecarWholeOrAb
   // Under ASan the test pass runs fewer (scripts/test.sh sets GEOREF_POWER_CUTS for it).
   const int kills = std::min(
       50, std::getenv("GEOREF_POWER_CUTS") ? std::atoi(std::getenv("GEOREF_POWER_CUTS")) : 50);
-  const double speed = 5.0;
+  const double speed = 4.0;
   DaemonSetup base;
   base.dir = fresh_dir("images_kill");
   base.camera_source = "marks";
@@ -81,20 +81,26 @@ TEST(GeorefdImagesKill, FiftyKillsWhileTaggingLeaveEveryImageAndSidecarWholeOrAb
            "\"\nmatch = \"sequence\"\nembed = " + (embed ? "true" : "false") + "\n";
   };
 
-  const double flight_s = kills * 3.0 * speed + 20.0;
-  ASSERT_TRUE(simulate(base.dir, flight_s, {"--pulse-interval-s", "0.2"}))
+  // A life takes about 2 s of wall time; the simulator's flight lasts at most 651 s (160 s at
+  // this speed), so the player is started again whenever it has played it all.
+  ASSERT_TRUE(simulate(base.dir, 640.0, {"--pulse-interval-s", "0.2"}))
       << slurp(base.dir + "/simstream.log");
   Process player;
-  ASSERT_TRUE(
-      player.start({kPlayer, base.dir + "/sim/flight.grec", "--pty", base.pty(), "--speed",
-                    std::to_string(speed), "--start-delay-ms", "200", "--max-block-ms", "50"},
-                   base.dir + "/play.log"));
+  const auto play = [&] {
+    return player.start({kPlayer, base.dir + "/sim/flight.grec", "--pty", base.pty(), "--speed",
+                         std::to_string(speed), "--start-delay-ms", "200", "--max-block-ms", "50"},
+                        base.dir + "/play.log");
+  };
+  ASSERT_TRUE(play());
   std::mt19937_64 rng(20261221);
   std::uniform_int_distribution<int> kill_after_ms(750, 1250);
   std::size_t lives_with_temporaries = 0, lives_with_tags = 0, lives_interrupted = 0;
   std::size_t images_checked = 0;
   for (int life = 0; life < kills; ++life) {
     SCOPED_TRACE("life " + std::to_string(life));
+    if (player.wait_for(0.0)) {
+      ASSERT_TRUE(play());
+    }
     const bool embed = life % 2 == 0;
     // The frames of the previous life go; a fresh batch is staged.
     for (const auto& e : fs::directory_iterator(images)) {

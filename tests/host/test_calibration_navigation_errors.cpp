@@ -60,6 +60,37 @@ Eigen::MatrixXd whitening(const std::vector<hc::ChainLink>& links, const std::ve
 
 }  // namespace
 
+// Position and attitude groups with their own T: each link's rho per group, exp(-dt / T) of its
+// own T; a white group (T = 0) links with rho 0 (the chain goes on for the other group).
+TEST(NavigationErrors, GroupsWithCorrelationTimesOfTheirOwn) {
+  hc::NavigationErrorModel m;
+  m.correlation_time_s = 100.0;
+  m.attitude_correlation_time_s = 300.0;
+  const std::vector<hc::ChainLink> links = hc::navigation_chains(kTimes, m);
+  for (std::size_t k = 1; k < links.size(); ++k) {
+    const double dt = kTimes[links[k].item] - kTimes[links[k].previous];
+    EXPECT_NEAR(links[k].rho_of(0), std::exp(-dt / 100.0), 1e-15);
+    EXPECT_NEAR(links[k].rho_of(5), std::exp(-dt / 300.0), 1e-15);
+    EXPECT_NEAR(links[k].scale_of(4), 1.0 / std::sqrt(1.0 - std::exp(-2.0 * dt / 300.0)),
+                1e-12 * links[k].scale_of(4));
+    EXPECT_EQ(hc::rho_of_link(links[k])[2], links[k].rho);
+    EXPECT_EQ(hc::rho_of_link(links[k])[3], links[k].attitude_rho);
+  }
+  EXPECT_NEAR(hc::navigation_correlation(30.0, m, 1), std::exp(-0.3), 1e-15);
+  EXPECT_NEAR(hc::navigation_correlation(30.0, m, 4), std::exp(-0.1), 1e-15);
+  // White positions, correlated attitude: still one chain, positions with rho 0.
+  m.correlation_time_s = 0.0;
+  const std::vector<hc::ChainLink> half = hc::navigation_chains(kTimes, m);
+  for (std::size_t k = 1; k < half.size(); ++k) {
+    EXPECT_NE(half[k].previous, hc::ChainLink::npos);
+    EXPECT_EQ(half[k].rho, 0.0);
+    EXPECT_EQ(half[k].scale, 1.0);
+    EXPECT_GT(half[k].attitude_rho, 0.0);
+  }
+  m.attitude_correlation_time_s = -1.0;
+  EXPECT_NE(hc::check(m).find("attitude_correlation_time_s"), std::string::npos);
+}
+
 // One chain (no gap limit): W C W^T = I, links in time order, each link's previous the item just
 // before it in time.
 TEST(NavigationErrors, WhitenedChainHasUnitCovariance) {

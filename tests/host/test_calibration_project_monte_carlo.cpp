@@ -67,4 +67,33 @@ TEST(ProjectMonteCarlo, CorrelatedErrorsShowTheTwoStepTooOptimisticAndTwoStepCor
   }
 }
 
+// The case: GNSS positions correlated over 100 s, IMU attitude over 300 s. One T for both
+// is wrong either way (T = 100 s: the boresight sigmas about half the spread); the model with a
+// T per group is honest, in two-step-corr and one-step-corr.
+TEST(ProjectMonteCarlo, PositionAndAttitudeGroupsWithTheirOwnCorrelationTimes) {
+  const hp::Project p = block();
+  hc::MonteCarloOptions o;
+  o.runs = 40;
+  o.truth.correlation_time_s = 100.0;
+  o.truth.attitude_correlation_time_s = 300.0;
+  o.method = "two-step-corr";
+  o.method_options.correlation_time_s = 100.0;
+  const hc::MonteCarloResult one_t = hc::monte_carlo(p, o);
+  print("two-step-corr, model T = 100 s, truth 100 / 300 s", one_t);
+  int optimistic = 0;
+  for (int k = 0; k < 3; ++k) optimistic += one_t.parameters[k].ratio > 1.5 ? 1 : 0;
+  EXPECT_GE(optimistic, 2);
+  o.method_options.attitude_correlation_time_s = 300.0;
+  for (const char* method : {"two-step-corr", "one-step-corr"}) {
+    o.method = method;
+    const hc::MonteCarloResult matched = hc::monte_carlo(p, o);
+    print((std::string(method) + ", model 100 / 300 s").c_str(), matched);
+    EXPECT_EQ(matched.failed, 0) << method;
+    for (const auto& q : matched.parameters) {
+      EXPECT_GT(q.ratio, 0.7) << method << " " << q.name;
+      EXPECT_LT(q.ratio, 1.35) << method << " " << q.name;
+    }
+  }
+}
+
 }  // namespace

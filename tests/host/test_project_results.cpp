@@ -141,6 +141,7 @@ TEST(CalibrationJson, NavigationModelAndVarianceFactor) {
   m.attitude_sigma_mgon = std::array<double, 3>{8.0, 8.0, 10.0};
   m.row_sigmas = false;
   m.correlation_time_s = 300.0;
+  m.attitude_correlation_time_s = 900.0;
   c.navigation_model = m;
   const std::string text = format_calibration_json(c);
   const nlohmann::json j = nlohmann::json::parse(text);
@@ -149,12 +150,14 @@ TEST(CalibrationJson, NavigationModelAndVarianceFactor) {
   EXPECT_EQ(j["navigation_model"]["attitude_sigma_mgon"][2], 10.0);
   EXPECT_EQ(j["navigation_model"]["row_sigmas"], false);
   EXPECT_EQ(j["navigation_model"]["correlation_time_s"], 300.0);
+  EXPECT_EQ(j["navigation_model"]["attitude_correlation_time_s"], 900.0);
   const Calibration r = parse_calibration_json(text, "c.json");
   ASSERT_TRUE(r.navigation_model.has_value());
   EXPECT_EQ(r.navigation_model->position_sigma_m, m.position_sigma_m);
   EXPECT_EQ(r.navigation_model->attitude_sigma_mgon, m.attitude_sigma_mgon);
   EXPECT_FALSE(r.navigation_model->row_sigmas);
   EXPECT_EQ(r.navigation_model->correlation_time_s, 300.0);
+  EXPECT_EQ(r.navigation_model->attitude_correlation_time_s, 900.0);
   EXPECT_EQ(r.variance_factor, std::optional<double>(0.815));
   EXPECT_EQ(format_calibration_json(r), text);
   // A bad nested value is named with its path.

@@ -38,8 +38,9 @@ struct CalibrateOptions {
   std::vector<double> nav_position_sigma_m;
   std::vector<double> nav_attitude_sigma_mgon;
   bool no_row_sigmas = false;
-  double correlation_s = 0.0;  // 0: not given (the -corr methods then take 600 s)
-  double max_gap_s = 0.0;      // 0: no gap limit
+  double correlation_s = 0.0;           // 0: not given (the -corr methods then take 600 s)
+  double attitude_correlation_s = 0.0;  // 0: not given (the attitude group takes correlation_s)
+  double max_gap_s = 0.0;               // 0: no gap limit
   bool sync_offset = false;
   std::string strip_drift = "none";
   std::vector<double> lever_prior_m;
@@ -112,6 +113,17 @@ hc::MethodOptions method_options(const CalibrateOptions& o, std::string* method)
     }
   }
   m.correlation_time_s = o.correlation_s != 0.0 ? o.correlation_s : 600.0;
+  if (o.attitude_correlation_s != 0.0) {
+    if (!(o.attitude_correlation_s > 0.0) || !std::isfinite(o.attitude_correlation_s)) {
+      throw hp::ProjectError("--attitude-correlation-s: expected T > 0 (seconds)");
+    }
+    if (!corr_method) {
+      throw hp::ProjectError("--attitude-correlation-s: --method " + *method +
+                             " models the navigation errors as white; use one-step-corr or "
+                             "two-step-corr for a correlation time");
+    }
+    m.attitude_correlation_time_s = o.attitude_correlation_s;
+  }
   if ((!o.nav_position_sigma_m.empty() || !o.nav_attitude_sigma_mgon.empty()) &&
       (*method == "two-step" || *method == "two-step-full")) {
     throw hp::ProjectError(
@@ -410,6 +422,10 @@ void add_calibrate_command(CLI::App& app) {
                   "T (s) of the navigation errors' correlation exp(-dt/T); only one-step-corr "
                   "and two-step-corr (default 600); refused with the other methods")
       ->capture_default_str();
+  cmd->add_option("--attitude-correlation-s", o->attitude_correlation_s,
+                  "one-step-corr and two-step-corr: the attitude errors' own T (s; IMU attitude "
+                  "drifts slower than GNSS positions, e.g. --correlation-s 100 "
+                  "--attitude-correlation-s 300); default: --correlation-s");
   cmd->add_option("--max-gap-s", o->max_gap_s,
                   "images further apart (s) are separate recordings, uncorrelated (default: none)");
   cmd->add_flag("--sync-offset", o->sync_offset,

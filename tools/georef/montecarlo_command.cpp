@@ -26,7 +26,9 @@ struct MonteCarloCommandOptions {
   int runs = 30;
   std::uint64_t seed = 1;
   double truth_correlation_s = 0.0;
+  double truth_attitude_correlation_s = -1.0;  // < 0: as truth_correlation_s
   double correlation_s = 0.0;
+  double attitude_correlation_s = 0.0;
   std::vector<double> nav_position_sigma_m;
   std::vector<double> nav_attitude_sigma_mgon;
   std::string strips, images, control;
@@ -72,6 +74,17 @@ hc::MonteCarloOptions options_of(const MonteCarloCommandOptions& o) {
   }
   m.method_options.navigation.sigma = m.truth.sigma;
   m.truth.correlation_time_s = o.truth_correlation_s;
+  if (o.truth_attitude_correlation_s >= 0.0) {
+    m.truth.attitude_correlation_time_s = o.truth_attitude_correlation_s;
+  }
+  if (o.attitude_correlation_s != 0.0) {
+    if (!corr)
+      throw UsageError("--attitude-correlation-s goes with one-step-corr and two-step-corr");
+    if (!(o.attitude_correlation_s > 0.0)) {
+      throw UsageError("--attitude-correlation-s: expected T > 0 (seconds)");
+    }
+    m.method_options.attitude_correlation_time_s = o.attitude_correlation_s;
+  }
   m.runs = o.runs;
   m.seed = o.seed;
   if (const std::string bad = hc::check(m.truth); !bad.empty()) throw UsageError(bad);
@@ -101,11 +114,11 @@ int run_montecarlo(const MonteCarloCommandOptions& o) {
                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       }
     });
-    char model[64];
-    std::snprintf(model, sizeof model, "correlated, T = %.0f s", o.truth_correlation_s);
+    char model[96];
+    std::snprintf(model, sizeof model, "T = %.0f s (position), %.0f s (attitude; 0: white)",
+                  mo.truth.group_correlation_time_s(0), mo.truth.group_correlation_time_s(3));
     std::printf("%s: %s on %s, %d runs (%d failed); navigation errors of the truth: %s\n", me,
-                o.method.c_str(), o.dir.c_str(), r.runs, r.failed,
-                o.truth_correlation_s > 0.0 ? model : "white");
+                o.method.c_str(), o.dir.c_str(), r.runs, r.failed, model);
     std::printf("%-16s %14s %12s %12s %7s %15s\n", "parameter", "truth", "RMS error", "mean sigma",
                 "ratio", "beyond 3 sigma");
     double worst = 0.0;
@@ -163,6 +176,12 @@ void add_montecarlo_command(CLI::App& app) {
   cmd->add_option("--truth-correlation-s", o->truth_correlation_s,
                   "correlation time of the simulated navigation errors (s; 0: white)")
       ->capture_default_str();
+  cmd->add_option("--truth-attitude-correlation-s", o->truth_attitude_correlation_s,
+                  "the simulated attitude errors' own correlation time (s; default: "
+                  "--truth-correlation-s)");
+  cmd->add_option("--attitude-correlation-s", o->attitude_correlation_s,
+                  "the model's attitude T for one-step-corr and two-step-corr (default: "
+                  "--correlation-s)");
   cmd->add_option("--correlation-s", o->correlation_s,
                   "the model's T for one-step-corr and two-step-corr (default 600 s)");
   cmd->add_option("--nav-position-sigma-m", o->nav_position_sigma_m,

@@ -223,6 +223,12 @@ void Problem::add_interior_unknowns(const std::array<bool, 8>& estimated) {
 void Problem::add_navigation_observation(std::string_view image, const NavigationFix& fix,
                                          const Vector6d& sigma, std::string_view previous_image,
                                          double rho, const NavigationExtras& extras) {
+  add_navigation_observation(image, fix, sigma, previous_image, Vector6d::Constant(rho), extras);
+}
+
+void Problem::add_navigation_observation(std::string_view image, const NavigationFix& fix,
+                                         const Vector6d& sigma, std::string_view previous_image,
+                                         const Vector6d& rho, const NavigationExtras& extras) {
   const std::uint32_t i = existing_image(image, "navigation observation");
   const std::string what = "navigation observation " + quoted(image);
   if (!has_mount_) fail(what + ": add the mount first");
@@ -257,10 +263,12 @@ void Problem::add_navigation_observation(std::string_view image, const Navigatio
       fail(what + ": previous image " + quoted(previous_image) + " has no navigation observation");
     }
     if (p == i) fail(what + ": its own previous image");
-    if (!(rho >= 0.0 && rho < 1.0)) fail(what + ": rho must be in [0, 1)");
+    if (!finite(rho) || !(rho.minCoeff() >= 0.0 && rho.maxCoeff() < 1.0)) {
+      fail(what + ": rho must be in [0, 1)");
+    }
     n.previous = navigation_of_image_[p];
     n.rho = rho;
-    n.scale = 1.0 / std::sqrt(1.0 - rho * rho);
+    for (int c = 0; c < 6; ++c) n.scale[c] = 1.0 / std::sqrt(1.0 - rho[c] * rho[c]);
   }
   navigation_of_image_[i] = static_cast<std::int32_t>(navigation_.size());
   navigation_.push_back(n);

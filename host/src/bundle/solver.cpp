@@ -217,7 +217,7 @@ class Engine {
     const auto& nav = pb_.navigation_observations();
     r->clear();
     // One observation's eps' (residuals.hpp) times c / sigma, and its Jacobians.
-    const auto term = [&](std::size_t idx, double c) {
+    const auto term = [&](std::size_t idx, const Vector6d& c) {
       const NavigationObservation& o = nav[idx];
       const NavigationError& ne = nav_eval_[idx];
       Vector6d eps = ne.eps;
@@ -226,7 +226,7 @@ class Engine {
         const Vector6d& sd = g.strips[static_cast<std::size_t>(o.strip)];
         eps.head<3>() -= sd.head<3>() + o.strip_dt_s * sd.tail<3>();
       }
-      const Vector6d w = c * o.inv_sigma;
+      const Vector6d w = c.cwiseProduct(o.inv_sigma);
       r->e += w.asDiagonal() * eps;
       if (!jacobians) return;
       r->add(o.image, w.asDiagonal() * ne.J_pose);
@@ -245,10 +245,10 @@ class Engine {
     };
     const NavigationObservation& n = nav[k];
     if (n.previous < 0) {
-      term(k, 1.0);
+      term(k, Vector6d::Ones());
     } else {
       term(k, n.scale);
-      term(static_cast<std::size_t>(n.previous), -n.scale * n.rho);
+      term(static_cast<std::size_t>(n.previous), -n.scale.cwiseProduct(n.rho));
     }
   }
 

@@ -74,6 +74,7 @@ hp::NavigationModelRecord model_record(const NavigationErrorModel& m) {
       std::array<double, 3>{mgon(m.sigma[3]), mgon(m.sigma[4]), mgon(m.sigma[5])};
   r.row_sigmas = m.row_sigmas;
   r.correlation_time_s = m.correlation_time_s;
+  r.attitude_correlation_time_s = m.group_correlation_time_s(3);
   return r;
 }
 
@@ -198,6 +199,8 @@ MethodRun run_method(const std::string& method, const hp::Project& selected, con
   const core::CameraMount start = mount_start(method, selected, o, cache, how);
   NavigationErrorModel navigation = o.navigation;
   navigation.correlation_time_s = method == "one-step" ? 0.0 : o.correlation_time_s;
+  navigation.attitude_correlation_time_s =
+      method == "one-step" ? std::nullopt : o.attitude_correlation_time_s;
   std::vector<std::string> images, control;
   if (method == "one-step" || method == "one-step-corr") {
     OneStepOptions os;
@@ -244,9 +247,10 @@ MethodRun run_method(const std::string& method, const hp::Project& selected, con
     r.calibration->sigma0_um = r.at->solution.sigma0_um;
     r.sigma0_um = corr.estimate.sigma0_um;
     r.note = at_line(*r.at) + "; two-step-corr T " +
-             format_fixed(navigation.correlation_time_s, 0) + " s, " + std::to_string(corr.chains) +
-             " chains, " + std::to_string(corr.estimate.iterations) + " iterations" +
-             (corr.estimate.converged ? "" : " (not converged)") + ", sigma0 " +
+             format_fixed(navigation.group_correlation_time_s(0), 0) + " s (position), " +
+             format_fixed(navigation.group_correlation_time_s(3), 0) + " s (attitude), " +
+             std::to_string(corr.chains) + " chains, " + std::to_string(corr.estimate.iterations) +
+             " iterations" + (corr.estimate.converged ? "" : " (not converged)") + ", sigma0 " +
              format_fixed(corr.estimate.sigma0, 3) + "; " + how;
     r.not_converged = at_not_converged(*r.at);
     if (r.not_converged.empty() && !corr.estimate.converged) {

@@ -95,8 +95,9 @@ hp::Project perturbed(const Truth& truth, const MonteCarloOptions& o, std::mt199
   for (const ChainLink& link : links) {
     for (int c = 0; c < 6; ++c) {
       const double w = unit(rng);
-      u[link.item][c] =
-          link.previous == ChainLink::npos ? w : link.rho * u[link.previous][c] + w / link.scale;
+      u[link.item][c] = link.previous == ChainLink::npos
+                            ? w
+                            : link.rho_of(c) * u[link.previous][c] + w / link.scale_of(c);
     }
   }
   for (std::size_t i = 0; i < p.images.size(); ++i) {

@@ -19,6 +19,10 @@ std::string check(const NavigationErrorModel& model) {
   if (!std::isfinite(model.correlation_time_s) || model.correlation_time_s < 0.0) {
     return "navigation error model: correlation_time_s must be finite and >= 0";
   }
+  if (model.attitude_correlation_time_s && (!std::isfinite(*model.attitude_correlation_time_s) ||
+                                            *model.attitude_correlation_time_s < 0.0)) {
+    return "navigation error model: attitude_correlation_time_s must be finite and >= 0";
+  }
   // infinity is allowed (one chain per recording), NaN is not.
   if (std::isnan(model.max_gap_s) || !(model.max_gap_s > 0.0)) {
     return "navigation error model: max_gap_s must be > 0";
@@ -34,11 +38,12 @@ std::array<double, 6> navigation_sigma(const project::Image& image,
   return {s.east_m, s.north_m, s.down_m, s.roll_rad, s.pitch_rad, s.heading_rad};
 }
 
-double navigation_correlation(double dt_s, const NavigationErrorModel& model) {
+double navigation_correlation(double dt_s, const NavigationErrorModel& model, int component) {
   const double dt = std::abs(dt_s);
+  const double T = model.group_correlation_time_s(component);
   // White errors: an epoch is correlated only with itself.
-  if (model.correlation_time_s == 0.0) return dt == 0.0 ? 1.0 : 0.0;
-  return std::exp(-dt / model.correlation_time_s);
+  if (T == 0.0) return dt == 0.0 ? 1.0 : 0.0;
+  return std::exp(-dt / T);
 }
 
 std::vector<ChainLink> navigation_chains(const std::vector<double>& times_s,
@@ -56,7 +61,14 @@ std::vector<ChainLink> navigation_chains(const std::vector<double>& times_s,
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return times_s[a] < times_s[b]; });
 
-  const bool correlated = model.correlation_time_s > 0.0;
+  const bool correlated = model.correlated();
+  // rho and 1 / sqrt(1 - rho^2) of a group over dt (1 - rho^2 = -expm1(-2 dt / T): no
+  // cancellation for images close in time); a white group has 0 and 1.
+  const auto link_of = [](double dt, double T, double& rho, double& scale) {
+    if (T <= 0.0) return;
+    rho = std::exp(-dt / T);
+    scale = 1.0 / std::sqrt(-std::expm1(-2.0 * dt / T));
+  };
   std::vector<ChainLink> links;
   links.reserve(order.size());
   for (std::size_t k = 0; k < order.size(); ++k) {
@@ -74,9 +86,8 @@ std::vector<ChainLink> navigation_chains(const std::vector<double>& times_s,
                                  " s in a correlated chain (rho = 1)");
         }
         link.previous = prev;
-        link.rho = std::exp(-dt / model.correlation_time_s);
-        // 1 - rho^2 = -expm1(-2 dt / T): no cancellation for images close in time.
-        link.scale = 1.0 / std::sqrt(-std::expm1(-2.0 * dt / model.correlation_time_s));
+        link_of(dt, model.group_correlation_time_s(0), link.rho, link.scale);
+        link_of(dt, model.group_correlation_time_s(3), link.attitude_rho, link.attitude_scale);
       }
     }
     links.push_back(link);

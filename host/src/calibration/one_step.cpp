@@ -69,7 +69,7 @@ OneStepResult one_step(const hp::Project& project, const core::CameraMount& star
   if (const std::string bad = check(options.navigation); !bad.empty()) {
     throw CalibrationError("one-step: " + bad);
   }
-  const bool correlated = options.navigation.correlation_time_s > 0.0;
+  const bool correlated = options.navigation.correlated();
   const std::string method = correlated ? "one-step-corr" : "one-step";
   AtOptions at_options = options.at;
   at_options.nominal_mount = start;
@@ -156,7 +156,8 @@ OneStepResult one_step(const hp::Project& project, const core::CameraMount& star
       const std::string previous = link.previous == ChainLink::npos
                                        ? std::string()
                                        : project.images[at.project_image[link.previous]].id;
-      at.problem.add_navigation_observation(im.id, fix, sigma_v, previous, link.rho, extras);
+      at.problem.add_navigation_observation(im.id, fix, sigma_v, previous, rho_of_link(link),
+                                            extras);
     }
   } catch (const bundle::InputError& e) {
     throw CalibrationError(method + ": " + e.what());

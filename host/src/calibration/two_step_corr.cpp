@@ -52,7 +52,7 @@ TwoStepCorrResult two_step_corr(const hp::Project& project, const AtResult& at,
       const std::string previous = link.previous == ChainLink::npos
                                        ? std::string()
                                        : project.images[at.at.project_image[link.previous]].id;
-      problem.add_navigation_observation(im.id, fix, sigma_v, previous, link.rho);
+      problem.add_navigation_observation(im.id, fix, sigma_v, previous, rho_of_link(link));
       nav_of_image[link.item] = k;
     }
   } catch (const bundle::InputError& e) {

@@ -122,6 +122,7 @@ std::string format_calibration_json(const Calibration& c) {
     if (m.attitude_sigma_mgon) n["attitude_sigma_mgon"] = triple(*m.attitude_sigma_mgon);
     n["row_sigmas"] = m.row_sigmas;
     n["correlation_time_s"] = m.correlation_time_s;
+    n["attitude_correlation_time_s"] = m.attitude_correlation_time_s;
     j["navigation_model"] = n;
   }
   if (!c.correlation_names.empty()) {
@@ -233,6 +234,15 @@ Calibration parse_calibration_json(const std::string& text, const std::string& n
         fail(name, "navigation_model.correlation_time_s", "a number >= 0 (seconds)");
       }
       m.correlation_time_s = n["correlation_time_s"].get<double>();
+    }
+    // Files before the attitude group had its own T: the same as the position's.
+    m.attitude_correlation_time_s = m.correlation_time_s;
+    if (n.contains("attitude_correlation_time_s")) {
+      const auto& a = n["attitude_correlation_time_s"];
+      if (!a.is_number() || !(a.get<double>() >= 0.0)) {
+        fail(name, "navigation_model.attitude_correlation_time_s", "a number >= 0 (seconds)");
+      }
+      m.attitude_correlation_time_s = a.get<double>();
     }
     c.navigation_model = m;
   }

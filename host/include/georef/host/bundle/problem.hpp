@@ -80,11 +80,13 @@ struct NavigationObservation {
   NavigationFix fix;
   Vector6d inv_sigma = Vector6d::Ones();  ///< 1 / sigma per eps component (navigation.hpp)
   std::int32_t previous = -1;  ///< index of the previous observation of the chain, -1 at a start
-  double rho = 0.0;            ///< correlation with `previous`, in [0, 1)
-  double scale = 1.0;          ///< 1 / sqrt(1 - rho^2)
-  Vector6d rate = Vector6d::Zero();  ///< NavigationExtras::rate (zero without a sync offset)
-  std::int32_t strip = -1;           ///< strip-drift block, -1 for none
-  double strip_dt_s = 0.0;           ///< time_s - the strip's t_ref_s
+  /// Correlation with `previous` per eps component, in [0, 1) (a position group and an attitude
+  /// group may have correlation times of their own).
+  Vector6d rho = Vector6d::Zero();
+  Vector6d scale = Vector6d::Ones();  ///< 1 / sqrt(1 - rho^2) per component
+  Vector6d rate = Vector6d::Zero();   ///< NavigationExtras::rate (zero without a sync offset)
+  std::int32_t strip = -1;            ///< strip-drift block, -1 for none
+  double strip_dt_s = 0.0;            ///< time_s - the strip's t_ref_s
 };
 
 /// A strip's GNSS position error model (the classical remedy for strip-wise GNSS errors):
@@ -135,10 +137,14 @@ class Problem {
   /// The navigation of `image` (at most one per image; needs the mount) with its 6 sigmas
   /// (> 0, finite; eps order of navigation.hpp). `previous_image` (empty: a chain start) is the
   /// image before it in its Gauss-Markov chain, which must have its navigation observation
-  /// already; rho in [0, 1) its correlation.
+  /// already; rho in [0, 1) its correlation, per eps component (the first form: the same for
+  /// all six).
   void add_navigation_observation(std::string_view image, const NavigationFix& fix,
                                   const Vector6d& sigma, std::string_view previous_image = {},
                                   double rho = 0.0, const NavigationExtras& extras = {});
+  void add_navigation_observation(std::string_view image, const NavigationFix& fix,
+                                  const Vector6d& sigma, std::string_view previous_image,
+                                  const Vector6d& rho, const NavigationExtras& extras = {});
   /// Estimates a synchronisation offset dt (s, |initial| <= 1): the navigation given for an
   /// exposure at t is the state at t + dt, i.e. eps <- eps - dt * rate. Needs the mount, before
   /// any navigation observation (each then needs its rate).

@@ -44,8 +44,10 @@ struct MethodOptions {
   /// Navigation error model of one-step, one-step-corr and two-step-corr. Its correlation_time_s
   /// is replaced per method: 0 for one-step, `correlation_time_s` for the -corr methods.
   NavigationErrorModel navigation;
-  /// T (s, > 0) of one-step-corr and two-step-corr (rho = exp(-dt / T), seed eq. 4).
+  /// T (s, > 0) of one-step-corr and two-step-corr (rho = exp(-dt / T), seed eq. 4): the
+  /// position group's, and the attitude group's unless attitude_correlation_time_s is given.
   double correlation_time_s = 600.0;
+  std::optional<double> attitude_correlation_time_s;
   /// Two-step options; `weights` is set by the method name.
   TwoStepOptions two_step;
   /// Start of one-step, one-step-corr and two-step-corr; nullopt: the two-step estimate (diagonal

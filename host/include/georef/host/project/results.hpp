@@ -36,7 +36,8 @@ struct NavigationModelRecord {
   std::optional<std::array<double, 3>> position_sigma_m;
   std::optional<std::array<double, 3>> attitude_sigma_mgon;
   bool row_sigmas = true;           ///< nav.csv's own sigma columns replace them where present
-  double correlation_time_s = 0.0;  ///< T of exp(-dt/T); 0 = white
+  double correlation_time_s = 0.0;  ///< T of exp(-dt/T) of the position errors; 0 = white
+  double attitude_correlation_time_s = 0.0;  ///< the attitude errors' T
 };
 
 struct Calibration {
