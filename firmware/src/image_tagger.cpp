@@ -303,8 +303,12 @@ struct ImageTagger::Impl {
       const std::size_t files_before = files.size();
       read_events();
       const bool records = take_records();
-      if (records || files.size() != files_before || pairing->waiting() > 0) {
-        pair_and_tag(monotonic_ns());
+      // Again when something came, or when a waiting file settles (not at every poll: an
+      // update over a full window costs milliseconds).
+      const std::int64_t now = monotonic_ns();
+      if (records || files.size() != files_before ||
+          (pairing->waiting() > 0 && now >= pairing->next_settle_ns())) {
+        pair_and_tag(now);
       }
     }
     // The drain: what is queued and written already, within the deadline.

@@ -68,7 +68,10 @@ class GeorefdImages : public ::testing::Test {
  protected:
   void SetUp() override {
     if (std::system("exiftool -ver > /dev/null 2>&1") != 0) GTEST_SKIP() << "no exiftool";
-    setup_.dir = fresh_dir(::testing::UnitTest::GetInstance()->current_test_info()->name());
+    // A short folder name: the feed socket's path must stay within sun_path's 108 bytes in any
+    // checkout (the test's own name made it 120 in a sanitizer build tree).
+    const std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    setup_.dir = fresh_dir("images-" + name.substr(0, 10));
     images_ = setup_.dir + "/images";
     fs::create_directories(images_);
     ASSERT_TRUE(simulate(setup_.dir, 40.0)) << slurp(setup_.dir + "/simstream.log");

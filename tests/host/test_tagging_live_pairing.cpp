@@ -206,6 +206,23 @@ TEST(LivePairing, SequenceWithoutTimeStamps) {
   EXPECT_TRUE(live.update().empty());
 }
 
+TEST(LivePairing, AFileWaitsUntilItSettlesAndSaysWhen) {
+  LivePairingOptions options;
+  options.settle_ns = 2'000'000'000;
+  LivePairing live(options);
+  ASSERT_TRUE(live.add_exposure(100.0, 1'000'000'000));
+  live.add_file(7300.0, 1'300'000'000);  // the camera 2 h off, written 0.3 s after its pulse
+  EXPECT_TRUE(live.update(2'000'000'000).empty());
+  EXPECT_EQ(live.waiting(), 1u);
+  EXPECT_EQ(live.next_settle_ns(), 3'300'000'000);
+  EXPECT_TRUE(live.update(3'299'999'999).empty());
+  const auto changes = live.update(3'300'000'000);
+  ASSERT_EQ(changes.size(), 1u);
+  EXPECT_EQ(changes[0].exposure, 0u);
+  EXPECT_EQ(live.waiting(), 0u);
+  EXPECT_EQ(live.next_settle_ns(), INT64_MAX);
+}
+
 TEST(LivePairing, AnExposureNotLaterThanThePreviousIsRefused) {
   LivePairing live({});
   EXPECT_EQ(live.add_exposure(10.0), 0u);

@@ -34,10 +34,14 @@ std::size_t LivePairing::add_file(std::optional<double> time_s,
 std::vector<LiveChange> LivePairing::update(std::optional<std::int64_t> now_host_ns) {
   std::vector<LiveChange> changes;
   waiting_ = 0;
+  next_settle_ns_ = INT64_MAX;
   const auto settled = [&](std::size_t f) {
     if (!now_host_ns || arrival_host_ns_[f] == INT64_MAX) return true;
     const bool ok = arrival_host_ns_[f] <= *now_host_ns - options_.settle_ns;
-    waiting_ += ok ? 0 : 1;
+    if (!ok) {
+      ++waiting_;
+      next_settle_ns_ = std::min(next_settle_ns_, arrival_host_ns_[f] + options_.settle_ns);
+    }
     return ok;
   };
   const std::size_t n_exposures = exposure_utc_s_.size();

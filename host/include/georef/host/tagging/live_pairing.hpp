@@ -78,6 +78,9 @@ class LivePairing {
   std::vector<LiveChange> update(std::optional<std::int64_t> now_host_ns = std::nullopt);
   /// Files that the last update left out because they were too young: update again later.
   [[nodiscard]] std::size_t waiting() const { return waiting_; }
+  /// When the first of them settles (host ns): no update is worth running before (INT64_MAX
+  /// when none waits).
+  [[nodiscard]] std::int64_t next_settle_ns() const { return next_settle_ns_; }
 
   [[nodiscard]] std::optional<std::size_t> exposure_of_file(std::size_t file) const;
   [[nodiscard]] std::optional<std::size_t> file_of_exposure(std::size_t exposure) const;
@@ -102,6 +105,7 @@ class LivePairing {
   std::size_t first_file_ = 0;      // and files [first_file_, end)
   std::size_t repairs_ = 0;
   std::size_t waiting_ = 0;
+  std::int64_t next_settle_ns_ = INT64_MAX;
   PairingResult last_;
 };
 
