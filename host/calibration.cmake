@@ -6,6 +6,7 @@ add_library(georef_host_calibration STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/data_snooping.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/gross_errors.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/correlation_check.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/noise_model_estimate.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/monte_carlo.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/two_step.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/navigation_errors.cpp

@@ -156,7 +156,15 @@ grep -q "^parameter  *truth  *RMS error  *mean sigma  *ratio  *beyond 3 sigma" "
 [ "$(grep -c '^boresight_\|^lever_' "$W/mc.out")" -eq 6 ] || fail "not six parameters"
 grep -q "8 runs (0 failed)" "$W/mc.out" || fail "runs"
 "$G" montecarlo "$W/sim" --method at -q 2> "$W/bad.err"; [ $? -eq 2 ] || fail "--method at: exit"
-"$G" montecarlo "$W/sim" --correlation-s 100 -q 2> "$W/bad.err"; [ $? -eq 2 ] || fail "--correlation-s with two-step: exit"
+"$G" montecarlo "$W/sim" --method one-step --correlation-s 100 -q 2> "$W/bad.err"; [ $? -eq 2 ] || fail "--correlation-s with one-step: exit"
+"$G" montecarlo "$W/sim" --noise-model estimate --correlation-s 100 -q 2> "$W/bad.err"; [ $? -eq 2 ] || fail "--noise-model estimate with --correlation-s: exit"
+# The estimated model against the truth's (3 runs: the table, not its precision, which the unit
+# tests measure).
+"$G" montecarlo "$W/sim" --method two-step-corr --noise-model estimate --runs 3 -q > "$W/est.out" 2>&1 || { cat "$W/est.out"; fail "montecarlo --noise-model estimate"; }
+cat "$W/est.out"
+grep -q "^navigation model estimated in 3 runs" "$W/est.out" || fail "no recovery table"
+[ "$(grep -c '^east \|^north \|^up \|^roll \|^pitch \|^heading ' "$W/est.out")" -eq 6 ] || fail "not six components"
+grep -q "^T position .*truth 0 s" "$W/est.out" || fail "no position T line"
 echo ok
 ]=] montecarlo_cli $<TARGET_FILE:georef> ${CMAKE_CURRENT_BINARY_DIR}/calibration-montecarlo)
 set_tests_properties(calibration.montecarlo_cli PROPERTIES LABELS host TIMEOUT 300)
@@ -180,13 +188,37 @@ check() {
   [ "$(wc -l < "$W/err")" -eq 1 ] || fail "$*: not one line on stderr"
   [ ! -e "$W/sim/calibration" ] || fail "$*: an output folder was written"
 }
-check --method two-step --correlation-s 100
-grep -q -- '--correlation-s: --method two-step models the navigation errors as white' "$W/err" || fail message
 check --method one-step --correlation-s 100
-check --method two-step --nav-position-sigma-m 0.1,0.1,0.1
-grep -q 'the two-step weights its discrepancies' "$W/err" || fail message
+grep -q -- '--correlation-s: --method one-step models the navigation errors as white' "$W/err" || fail message
+check --method one-step --attitude-correlation-s 300
 check --method two-step-corr --correlation-s -5
+check --noise-model estimate --correlation-s 100
+grep -q -- '--noise-model estimate fits the sigmas and correlation times' "$W/err" || fail message
+check --noise-model estimate --nav-position-sigma-m 0.1,0.1,0.1
+check --noise-model guess
 "$G" calibrate "$W/sim" -q --method two-step-corr --correlation-s 300 > /dev/null || fail "two-step-corr with --correlation-s: exit $?"
+# The two-step uses the model too: a correlation time widens its sigmas (cross-image terms), and
+# the model's sigmas reach it.
+"$G" calibrate "$W/sim" -q -o "$W/white" > /dev/null 2>&1 || fail "two-step: exit $?"
+"$G" calibrate "$W/sim" -q -o "$W/corr" --correlation-s 300 > /dev/null 2>&1 || fail "two-step --correlation-s: exit $?"
+sw=$(grep -A1 '"boresight_sigma_mgon"' "$W/white/calibration.json" | tail -1 | tr -d ' ,')
+sc=$(grep -A1 '"boresight_sigma_mgon"' "$W/corr/calibration.json" | tail -1 | tr -d ' ,')
+awk -v w="$sw" -v c="$sc" 'BEGIN { exit !(c > 1.5 * w) }' || fail "two-step omega sigma with T = 300 s ($sc) not wider than white ($sw)"
+grep -q '"correlation_time_s": 300' "$W/corr/calibration.json" || fail "model not recorded"
+# project.json's navigation: the flight's model, taken unless an option says otherwise; a bad
+# value is one line naming the file and the key.
+cp -r "$W/sim" "$W/nav" && rm -rf "$W/nav/calibration"
+sed -i '0,/{/s//{"navigation": {"position_correlation_s": 300, "attitude_correlation_s": 300},/' "$W/nav/project.json"
+"$G" calibrate "$W/nav" -q -o "$W/navcal" > /dev/null 2>&1 || fail "project.json navigation: exit $?"
+cmp <(grep -v '"project"\|created' "$W/navcal/calibration.json") <(grep -v '"project"\|created' "$W/corr/calibration.json") || fail "project.json's T differs from --correlation-s"
+"$G" calibrate "$W/nav" -q --method one-step -o "$W/navone" > /dev/null 2> "$W/err" || fail "one-step with project.json T: exit $?"
+grep -q "project.json's navigation errors are correlated in time" "$W/err" || fail "no one-step warning"
+sed -i 's/"position_correlation_s": 300/"position_correlation_s": -3/' "$W/nav/project.json"
+"$G" calibrate "$W/nav" -q -o "$W/navbad" > /dev/null 2> "$W/err"; rc=$?
+cat "$W/err"
+[ $rc -eq 1 ] || fail "bad project.json navigation: exit $rc"
+[ "$(wc -l < "$W/err")" -eq 1 ] || fail "bad project.json navigation: not one line"
+grep -q "project.json: 'navigation.position_correlation_s': expected a number >= 0" "$W/err" || fail message
 echo ok
 ]=] refused_options_cli $<TARGET_FILE:georef> ${CMAKE_CURRENT_BINARY_DIR}/calibration-refused-options)
 set_tests_properties(calibration.refused_options_cli PROPERTIES LABELS host TIMEOUT 300)

@@ -364,6 +364,7 @@ methods = ["two-step"]
                           hc::TwoStepWeights w) {
     hc::TwoStepOptions o;
     o.weights = w;
+    o.navigation_model = hc::NavigationErrorModel{};  // every method's default model
     const hc::TwoStepResult ts = hc::two_step(selected, at, o);
     Direct d{hc::to_calibration(selected, at, ts), {}};
     d.cal.project = full.folder.string();
@@ -378,7 +379,16 @@ methods = ["two-step"]
     EXPECT_EQ(row.calibration->lever_arm_sigma_m, d.cal.lever_arm_sigma_m);
     EXPECT_EQ(row.calibration->images, d.cal.images);
     EXPECT_EQ(row.calibration->control_points, d.cal.control_points);
-    EXPECT_EQ(hp::format_calibration_json(*row.calibration), hp::format_calibration_json(d.cal));
+    // The model the plan's two-step used: the default (nav.csv's row sigmas, white).
+    ASSERT_TRUE(row.calibration->navigation_model.has_value());
+    const hp::NavigationModelRecord& m = *row.calibration->navigation_model;
+    EXPECT_TRUE(m.row_sigmas);
+    EXPECT_EQ(m.correlation_time_s, 0.0);
+    EXPECT_EQ(m.attitude_correlation_time_s, 0.0);
+    EXPECT_EQ(m.source, "given");
+    hp::Calibration expected = d.cal;
+    expected.navigation_model = m;
+    EXPECT_EQ(hp::format_calibration_json(*row.calibration), hp::format_calibration_json(expected));
     EXPECT_EQ(row.images, d.cal.images.size());
     EXPECT_EQ(row.control_points, d.cal.control_points.size());
     EXPECT_EQ(row.sigma0_um, d.ev.sigma0_um);

@@ -97,3 +97,74 @@ TEST(ProjectMonteCarlo, PositionAndAttitudeGroupsWithTheirOwnCorrelationTimes) {
 }
 
 }  // namespace
+
+// --noise-model estimate (noise_model_estimate.hpp): each run fits the model from its own data;
+// the recovered model against the truth's (GNSS 100 s, IMU 300 s), and the method run with it.
+// 8 runs (about 5 s each here); the 60-run figures are in docs/calibration.md. Bounds: the
+// sigmas' mean within 3 standard errors of the mean (spread / sqrt(8)) plus the REML estimate's
+// small-sample bias measured there (+10 % on east/north, whose AT share is largest); T's median
+// within a factor 2 (its 95 % interval spans about a factor 4 on this 1,100 s block).
+TEST(ProjectMonteCarlo, EstimatedNoiseModelRecoversTheTruthAndKeepsTheMethodHonest) {
+  const hp::Project p = block();
+  hc::MonteCarloOptions o;
+  o.runs = 8;
+  o.seed = 5;
+  o.truth.correlation_time_s = 100.0;
+  o.truth.attitude_correlation_time_s = 300.0;
+  o.method = "two-step-corr";
+  o.method_options.estimate_navigation = true;
+  const hc::MonteCarloResult r = hc::monte_carlo(p, o);
+  print("two-step-corr, estimated model", r);
+  EXPECT_EQ(r.failed, 0);
+  ASSERT_TRUE(r.noise_recovery);
+  const hc::MonteCarloNoiseRecovery& n = *r.noise_recovery;
+  EXPECT_EQ(n.runs, 8);
+  for (int c = 0; c < 6; ++c) {
+    std::printf("  component %d: truth %.4g, mean %.4g, spread %.3g, mean reported sd %.3g\n", c,
+                n.truth_sigma[c], n.mean_sigma[c], n.spread_sigma[c], n.mean_sigma_sd[c]);
+    const double bias = c < 2 ? 0.10 * n.truth_sigma[c] : 0.0;
+    EXPECT_NEAR(n.mean_sigma[c], n.truth_sigma[c] + bias,
+                3.0 * n.spread_sigma[c] / std::sqrt(8.0) + 0.05 * n.truth_sigma[c])
+        << "component " << c;
+    // The reported uncertainty of a sigma is its spread within a factor 2.
+    EXPECT_GT(n.mean_sigma_sd[c], 0.5 * n.spread_sigma[c]) << "component " << c;
+    EXPECT_LT(n.mean_sigma_sd[c], 2.0 * n.spread_sigma[c]) << "component " << c;
+  }
+  for (int g = 0; g < 2; ++g) {
+    std::printf("  T %d: truth %.0f, median %.1f (%.1f-%.1f), interval coverage %.2f\n", g,
+                n.truth_T_s[g], n.median_T_s[g], n.low_quartile_T_s[g], n.high_quartile_T_s[g],
+                n.T_interval_coverage[g]);
+    EXPECT_GT(n.median_T_s[g], 0.5 * n.truth_T_s[g]) << "group " << g;
+    EXPECT_LT(n.median_T_s[g], 2.0 * n.truth_T_s[g]) << "group " << g;
+    EXPECT_EQ(n.white_rejected[g], 1.0) << "group " << g;
+    EXPECT_GE(n.T_interval_coverage[g], 0.5) << "group " << g;
+  }
+  // The calibration with the estimated model: RMS of error / reported sigma. 8 runs scatter an
+  // honest 1 by about 1 / sqrt(16) = 0.25; with T = 100/300 the plain two-step's are 4-5.
+  for (const auto& q : r.parameters) {
+    std::printf("  %s: rms z %.2f\n", q.name.c_str(), q.rms_z);
+    EXPECT_LT(q.rms_z, 1.8) << q.name;
+    EXPECT_GT(q.rms_z, 0.4) << q.name;
+  }
+}
+
+// The two-step with a correlation time: its covariance gains the cross-image terms of the
+// navigation errors (two_step.hpp), and its sigmas become honest under correlated errors where
+// the white model's are several times too small (the test above, T = 300 s).
+TEST(ProjectMonteCarlo, TwoStepWithTheCorrelatedModelIsHonest) {
+  const hp::Project p = block();
+  hc::MonteCarloOptions o;
+  o.runs = 40;
+  o.truth.correlation_time_s = 100.0;
+  o.truth.attitude_correlation_time_s = 300.0;
+  o.method = "two-step";
+  o.method_options.navigation.correlation_time_s = 100.0;
+  o.method_options.navigation.attitude_correlation_time_s = 300.0;
+  const hc::MonteCarloResult r = hc::monte_carlo(p, o);
+  print("two-step, model T = 100/300 s", r);
+  EXPECT_EQ(r.failed, 0);
+  for (const auto& q : r.parameters) {
+    EXPECT_GT(q.ratio, 0.7) << q.name;
+    EXPECT_LT(q.ratio, 1.35) << q.name;
+  }
+}

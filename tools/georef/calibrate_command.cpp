@@ -4,7 +4,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -52,9 +54,70 @@ struct CalibrateOptions {
   double max_height_offset_m = hc::kDefaultMaxHeightOffsetM;
   bool no_plausibility = false;
   bool no_screening = false;
+  std::string noise_model;  // empty: project.json's, else given
   bool force = false;
   bool quiet = false;
+  bool project_correlation = false;  // correlation_s and attitude_correlation_s from project.json
 };
+
+// project.json's `navigation` (the flight's error model) fills what the command line left open.
+// A correlation time there is a property of the data, not a request: with the one-step, which
+// cannot use it, it becomes a warning (in `warnings`), not an error.
+CalibrateOptions with_project_navigation(const CalibrateOptions& o,
+                                         const std::optional<hp::NavigationSettings>& nav,
+                                         std::vector<std::string>* warnings) {
+  CalibrateOptions e = o;
+  if (e.noise_model.empty()) e.noise_model = nav && nav->noise_model ? *nav->noise_model : "given";
+  if (!nav) return e;
+  const bool estimate = e.noise_model == "estimate";
+  const bool has_model = nav->position_sigma_m || nav->attitude_sigma_mgon ||
+                         nav->position_correlation_s || nav->attitude_correlation_s ||
+                         (nav->row_sigmas && !*nav->row_sigmas);
+  if (estimate) {
+    if (has_model && o.noise_model.empty()) {
+      throw hp::ProjectError(
+          "project.json: 'navigation': noise_model \"estimate\" goes without sigmas and "
+          "correlation times (it fits them)");
+    }
+    if (has_model) {
+      warnings->push_back("--noise-model estimate: the sigmas and correlation times of "
+                          "project.json's navigation are replaced by the estimate");
+    }
+    if (nav->max_gap_s && e.max_gap_s == 0.0) e.max_gap_s = *nav->max_gap_s;
+    return e;
+  }
+  const auto to_vector = [](const std::array<double, 3>& a) {
+    return std::vector<double>(a.begin(), a.end());
+  };
+  if (e.nav_position_sigma_m.empty() && nav->position_sigma_m) {
+    e.nav_position_sigma_m = to_vector(*nav->position_sigma_m);
+  }
+  if (e.nav_attitude_sigma_mgon.empty() && nav->attitude_sigma_mgon) {
+    e.nav_attitude_sigma_mgon = to_vector(*nav->attitude_sigma_mgon);
+  }
+  if (!e.no_row_sigmas && nav->row_sigmas && !*nav->row_sigmas) e.no_row_sigmas = true;
+  if (nav->max_gap_s && e.max_gap_s == 0.0) e.max_gap_s = *nav->max_gap_s;
+  const double T_position = nav->position_correlation_s.value_or(0.0);
+  const double T_attitude = nav->attitude_correlation_s.value_or(T_position);
+  if (e.method == "one-step") {
+    if (T_position > 0.0 || T_attitude > 0.0) {
+      warnings->push_back(
+          "project.json's navigation errors are correlated in time (T " +
+          hc::format_fixed(T_position, 0) + " s position, " + hc::format_fixed(T_attitude, 0) +
+          " s attitude); --method one-step takes them as white and its sigmas are too "
+          "optimistic: use one-step-corr");
+    }
+    return e;
+  }
+  // 0 in the options means "not given"; a white group of project.json stays white.
+  if (e.correlation_s == 0.0 && e.attitude_correlation_s == 0.0 &&
+      (nav->position_correlation_s || nav->attitude_correlation_s)) {
+    e.correlation_s = T_position;
+    e.attitude_correlation_s = T_attitude;
+    e.project_correlation = true;
+  }
+  return e;
+}
 
 // The method options of the command line; ProjectError (usage, exit 2) on a bad value.
 hc::MethodOptions method_options(const CalibrateOptions& o, std::string* method) {
@@ -100,36 +163,44 @@ hc::MethodOptions method_options(const CalibrateOptions& o, std::string* method)
   if (const std::string bad = hc::check(m.navigation); !bad.empty()) {
     throw hp::ProjectError("navigation model: " + bad);
   }
-  // An option a method cannot use is refused, never ignored.
-  const bool corr_method = *method == "one-step-corr" || *method == "two-step-corr";
-  if (o.correlation_s != 0.0) {
-    if (!(o.correlation_s > 0.0) || !std::isfinite(o.correlation_s)) {
-      throw hp::ProjectError("--correlation-s: expected T > 0 (seconds)");
+  // An option a method cannot use is refused, never ignored. The one-step takes the navigation
+  // errors as white; the two-step uses a correlation time for its covariance (the cross-image
+  // terms), the -corr methods in their weights too.
+  if (o.noise_model != "given" && o.noise_model != "estimate") {
+    throw hp::ProjectError("--noise-model: '" + o.noise_model + "', expected given or estimate");
+  }
+  m.estimate_navigation = o.noise_model == "estimate";
+  if (m.estimate_navigation &&
+      (o.correlation_s != 0.0 || o.attitude_correlation_s != 0.0 ||
+       !o.nav_position_sigma_m.empty() || !o.nav_attitude_sigma_mgon.empty() || o.no_row_sigmas)) {
+    throw hp::ProjectError(
+        "--noise-model estimate fits the sigmas and correlation times from the data: drop "
+        "--correlation-s, --attitude-correlation-s, --nav-*-sigma* and --no-row-sigmas, or use "
+        "--noise-model given");
+  }
+  for (const auto& [value, name] :
+       {std::pair{o.correlation_s, "--correlation-s"},
+        std::pair{o.attitude_correlation_s, "--attitude-correlation-s"}}) {
+    if (value == 0.0 || o.project_correlation) continue;
+    if (!(value > 0.0) || !std::isfinite(value)) {
+      throw hp::ProjectError(std::string(name) + ": expected T > 0 (seconds)");
     }
-    if (!corr_method) {
-      throw hp::ProjectError("--correlation-s: --method " + *method +
-                             " models the navigation errors as white; use one-step-corr or "
-                             "two-step-corr for a correlation time");
+    if (*method == "one-step") {
+      throw hp::ProjectError(std::string(name) +
+                             ": --method one-step models the navigation errors as white; use "
+                             "one-step-corr for a correlation time");
     }
   }
-  m.correlation_time_s = o.correlation_s != 0.0 ? o.correlation_s : 600.0;
-  if (o.attitude_correlation_s != 0.0) {
-    if (!(o.attitude_correlation_s > 0.0) || !std::isfinite(o.attitude_correlation_s)) {
-      throw hp::ProjectError("--attitude-correlation-s: expected T > 0 (seconds)");
-    }
-    if (!corr_method) {
-      throw hp::ProjectError("--attitude-correlation-s: --method " + *method +
-                             " models the navigation errors as white; use one-step-corr or "
-                             "two-step-corr for a correlation time");
-    }
+  m.correlation_time_s = o.correlation_s != 0.0 || o.project_correlation ? o.correlation_s : 600.0;
+  if (o.attitude_correlation_s != 0.0 || o.project_correlation) {
     m.attitude_correlation_time_s = o.attitude_correlation_s;
   }
-  if ((!o.nav_position_sigma_m.empty() || !o.nav_attitude_sigma_mgon.empty()) &&
-      (*method == "two-step" || *method == "two-step-full")) {
-    throw hp::ProjectError(
-        "--nav-position-sigma-m/--nav-attitude-sigma-mgon: the two-step weights its discrepancies "
-        "by the AT's covariance and nav.csv's own sigma columns, not by these; they reach "
-        "one-step, one-step-corr and two-step-corr");
+  // The two-step's model: white unless a T is given.
+  if (*method == "two-step" || *method == "two-step-full") {
+    m.navigation.correlation_time_s = o.correlation_s;
+    if (o.attitude_correlation_s != 0.0 || o.project_correlation) {
+      m.navigation.attitude_correlation_time_s = o.attitude_correlation_s;
+    }
   }
   m.sync_offset = o.sync_offset;
   if (o.strip_drift == "shift") {
@@ -229,12 +300,22 @@ void check_lever_arm(const hp::Calibration& cal, double bound_m) {
   }
 }
 
-int run_calibrate(const CalibrateOptions& o) {
+int run_calibrate(const CalibrateOptions& given) {
   const char* me = "georef calibrate";
   std::vector<int> strips;
   std::vector<std::string> images, control;
   std::string method;
   hc::MethodOptions mo;
+  std::vector<std::string> model_warnings;
+  CalibrateOptions o;
+  try {
+    o = with_project_navigation(
+        given, hp::read_project_navigation(std::filesystem::path(given.dir) / "project.json"),
+        &model_warnings);
+  } catch (const hp::ProjectError& e) {
+    std::fprintf(stderr, "%s: %s\n", me, e.what());
+    return 1;
+  }
   try {
     mo = method_options(o, &method);
     mo.solver.compute_pose_covariance = !o.no_eo_sigmas;
@@ -250,8 +331,13 @@ int run_calibrate(const CalibrateOptions& o) {
     const auto t0 = std::chrono::steady_clock::now();
     const hc::SelectedProject sp =
         hc::read_selected_project(o.dir, strips, images, control, &selection_error);
+    for (const std::string& w : sp.selected.warnings) {
+      std::fprintf(stderr, "%s: warning: %s\n", me, w.c_str());
+    }
+    for (const std::string& w : model_warnings) {
+      std::fprintf(stderr, "%s: warning: %s\n", me, w.c_str());
+    }
     if (!o.quiet) {
-      for (const std::string& w : sp.selected.warnings) std::printf("warning: %s\n", w.c_str());
       mo.solver.on_iteration = [](const host::bundle::IterationInfo& it) {
         std::printf(
             "  iteration %2d: cost %.6g (%+.2e), max update %.3g m, %.3g mgon, lambda %g%s\n",
@@ -347,6 +433,16 @@ int run_calibrate(const CalibrateOptions& o) {
     report.notes.push_back("Check points: the calibration applied to the navigation of all " +
                            std::to_string(sp.full.images.size()) +
                            " images, forward intersection.");
+    for (const std::string& w : model_warnings) report.warnings.push_back(w);
+    if (run.noise_model) {
+      report.notes.push_back("Navigation error model estimated from the data (REML, "
+                             "docs/calibration.md): " + hc::describe(*run.noise_model) + ".");
+    }
+    // Variance factors far from 1: the navigation model does not match the discrepancies.
+    for (const std::string& w : hc::variance_factor_warnings(run)) {
+      std::fprintf(stderr, "%s: warning: %s\n", me, w.c_str());
+      report.warnings.push_back(w);
+    }
     for (const std::string& w : run.warnings) report.notes.push_back("warning: " + w);
     for (const std::string& w : ev.warnings) report.notes.push_back("warning: " + w);
 
@@ -360,8 +456,12 @@ int run_calibrate(const CalibrateOptions& o) {
       hc::write_gross_errors_csv(tmp / "gross_errors.csv", sp.selected.left_out, screened.removed);
       hp::write_file_atomically(tmp / "report.html", hc::format_report_html(report));
     });
-    for (const std::string& w : run.warnings) std::printf("warning: %s\n", w.c_str());
-    for (const std::string& w : ev.warnings) std::printf("warning: %s\n", w.c_str());
+    // Warnings go to stderr, also with -q (which silences progress only).
+    for (const std::string& w : run.warnings) std::fprintf(stderr, "%s: warning: %s\n", me, w.c_str());
+    for (const std::string& w : ev.warnings) std::fprintf(stderr, "%s: warning: %s\n", me, w.c_str());
+    if (run.noise_model) {
+      std::printf("navigation model estimated: %s\n", hc::describe(*run.noise_model).c_str());
+    }
     const auto sec = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
     std::printf("%s (%.3f s)\n", run.note.c_str(), sec(t0, t1));
     std::printf("%s", hc::format_calibration_text(cal).c_str());
@@ -419,13 +519,18 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_flag("--no-row-sigmas", o->no_row_sigmas,
                 "ignore nav.csv's per-row sigmas, use the --nav-* sigmas for every image");
   cmd->add_option("--correlation-s", o->correlation_s,
-                  "T (s) of the navigation errors' correlation exp(-dt/T); only one-step-corr "
-                  "and two-step-corr (default 600); refused with the other methods")
+                  "T (s) of the navigation errors' correlation exp(-dt/T): the weights of "
+                  "one-step-corr and two-step-corr (default 600), the covariance of the "
+                  "two-step (default 0, white); refused with one-step")
       ->capture_default_str();
   cmd->add_option("--attitude-correlation-s", o->attitude_correlation_s,
-                  "one-step-corr and two-step-corr: the attitude errors' own T (s; IMU attitude "
-                  "drifts slower than GNSS positions, e.g. --correlation-s 100 "
+                  "the attitude errors' own T (s; IMU attitude drifts slower than GNSS positions, e.g. --correlation-s 100 "
                   "--attitude-correlation-s 300); default: --correlation-s");
+  cmd->add_option("--noise-model", o->noise_model,
+                  "given (nav.csv's sigmas, the --nav-* options, --correlation-s) or estimate: "
+                  "fit each group's sigmas and correlation time from the AT-minus-navigation "
+                  "discrepancies (REML) and run the method with them (default: project.json's "
+                  "navigation.noise_model, else given)");
   cmd->add_option("--max-gap-s", o->max_gap_s,
                   "images further apart (s) are separate recordings, uncorrelated (default: none)");
   cmd->add_flag("--sync-offset", o->sync_offset,

@@ -4,7 +4,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -25,19 +27,55 @@ struct MonteCarloCommandOptions {
   std::string method = "two-step";
   int runs = 30;
   std::uint64_t seed = 1;
-  double truth_correlation_s = 0.0;
+  double truth_correlation_s = -1.0;           // < 0: project.json's, else 0 (white)
   double truth_attitude_correlation_s = -1.0;  // < 0: as truth_correlation_s
   double correlation_s = 0.0;
   double attitude_correlation_s = 0.0;
   std::vector<double> nav_position_sigma_m;
   std::vector<double> nav_attitude_sigma_mgon;
   std::string strips, images, control;
+  std::string noise_model;  // empty: project.json's, else given
   bool quiet = false;
 };
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+
+// project.json's `navigation` is the flight's error model: the truth's by default, and the
+// method's unless the options say otherwise.
+MonteCarloCommandOptions with_project_navigation(const MonteCarloCommandOptions& o,
+                                                 const std::optional<hp::NavigationSettings>& nav) {
+  MonteCarloCommandOptions e = o;
+  if (e.noise_model.empty()) e.noise_model = nav && nav->noise_model ? *nav->noise_model : "given";
+  if (!nav) {
+    if (e.truth_correlation_s < 0.0) e.truth_correlation_s = 0.0;
+    return e;
+  }
+  const double T_position = nav->position_correlation_s.value_or(0.0);
+  const double T_attitude = nav->attitude_correlation_s.value_or(T_position);
+  if (e.truth_correlation_s < 0.0) {
+    e.truth_correlation_s = T_position;
+    if (e.truth_attitude_correlation_s < 0.0) e.truth_attitude_correlation_s = T_attitude;
+  }
+  const auto to_vector = [](const std::array<double, 3>& a) {
+    return std::vector<double>(a.begin(), a.end());
+  };
+  if (e.nav_position_sigma_m.empty() && nav->position_sigma_m) {
+    e.nav_position_sigma_m = to_vector(*nav->position_sigma_m);
+  }
+  if (e.nav_attitude_sigma_mgon.empty() && nav->attitude_sigma_mgon) {
+    e.nav_attitude_sigma_mgon = to_vector(*nav->attitude_sigma_mgon);
+  }
+  const bool corr = e.method == "one-step-corr" || e.method == "two-step-corr" ||
+                    e.method == "two-step" || e.method == "two-step-full";
+  if (corr && e.noise_model == "given" && e.correlation_s == 0.0 &&
+      e.attitude_correlation_s == 0.0 && T_position > 0.0) {
+    e.correlation_s = T_position;
+    if (T_attitude > 0.0) e.attitude_correlation_s = T_attitude;
+  }
+  return e;
+}
 
 hc::MonteCarloOptions options_of(const MonteCarloCommandOptions& o) {
   hc::MonteCarloOptions m;
@@ -52,15 +90,26 @@ hc::MonteCarloOptions options_of(const MonteCarloCommandOptions& o) {
   if (!(o.truth_correlation_s >= 0.0) || !std::isfinite(o.truth_correlation_s)) {
     throw UsageError("--truth-correlation-s: expected T >= 0 (seconds)");
   }
-  const bool corr = o.method == "one-step-corr" || o.method == "two-step-corr";
+  if (o.noise_model != "given" && o.noise_model != "estimate") {
+    throw UsageError("--noise-model: '" + o.noise_model + "', expected given or estimate");
+  }
+  m.method_options.estimate_navigation = o.noise_model == "estimate";
+  if (m.method_options.estimate_navigation &&
+      (o.correlation_s != 0.0 || o.attitude_correlation_s != 0.0)) {
+    throw UsageError(
+        "--noise-model estimate fits the correlation times: drop --correlation-s and "
+        "--attitude-correlation-s (the truth's are --truth-*)");
+  }
+  const bool two_step = o.method == "two-step" || o.method == "two-step-full";
   if (o.correlation_s != 0.0) {
-    if (!corr) {
+    if (o.method == "one-step") {
       throw UsageError(
-          "--correlation-s is the model of one-step-corr and two-step-corr; the "
-          "truth's is --truth-correlation-s");
+          "--correlation-s: one-step models the navigation errors as white; the truth's T is "
+          "--truth-correlation-s");
     }
     if (!(o.correlation_s > 0.0)) throw UsageError("--correlation-s: expected T > 0 (seconds)");
     m.method_options.correlation_time_s = o.correlation_s;
+    if (two_step) m.method_options.navigation.correlation_time_s = o.correlation_s;
   }
   // The sigmas: the truth's and the model's (one-step and the -corr methods weigh by them).
   if (!o.nav_position_sigma_m.empty()) {
@@ -78,12 +127,14 @@ hc::MonteCarloOptions options_of(const MonteCarloCommandOptions& o) {
     m.truth.attitude_correlation_time_s = o.truth_attitude_correlation_s;
   }
   if (o.attitude_correlation_s != 0.0) {
-    if (!corr)
-      throw UsageError("--attitude-correlation-s goes with one-step-corr and two-step-corr");
+    if (o.method == "one-step") {
+      throw UsageError("--attitude-correlation-s: one-step models the navigation errors as white");
+    }
     if (!(o.attitude_correlation_s > 0.0)) {
       throw UsageError("--attitude-correlation-s: expected T > 0 (seconds)");
     }
     m.method_options.attitude_correlation_time_s = o.attitude_correlation_s;
+    if (two_step) m.method_options.navigation.attitude_correlation_time_s = o.attitude_correlation_s;
   }
   m.runs = o.runs;
   m.seed = o.seed;
@@ -91,8 +142,38 @@ hc::MonteCarloOptions options_of(const MonteCarloCommandOptions& o) {
   return m;
 }
 
-int run_montecarlo(const MonteCarloCommandOptions& o) {
+// --noise-model estimate: the estimated model against the truth's.
+void print_noise_recovery(const hc::MonteCarloNoiseRecovery& n) {
+  static const char* kNames[6] = {"east", "north", "up", "roll", "pitch", "heading"};
+  std::printf("navigation model estimated in %d runs:\n", n.runs);
+  std::printf("%-10s %10s %10s %10s %14s\n", "component", "truth", "mean", "spread",
+              "mean reported");
+  for (int c = 0; c < 6; ++c) {
+    const bool angle = c >= 3;
+    const double f = angle ? core::rad_to_mgon(1.0) : 100.0;
+    std::printf("%-10s %10.2f %10.2f %10.2f %14.2f %s\n", kNames[c], f * n.truth_sigma[c],
+                f * n.mean_sigma[c], f * n.spread_sigma[c], f * n.mean_sigma_sd[c],
+                angle ? "mgon" : "cm");
+  }
+  for (int g = 0; g < 2; ++g) {
+    std::printf(
+        "T %-8s truth %.0f s, median %.0f s (quartiles %.0f-%.0f s), 95 %% interval holds the "
+        "truth in %.0f %% of the runs, white rejected (p < 0.01) in %.0f %%\n",
+        g == 0 ? "position" : "attitude", n.truth_T_s[g], n.median_T_s[g], n.low_quartile_T_s[g],
+        n.high_quartile_T_s[g], 100.0 * n.T_interval_coverage[g], 100.0 * n.white_rejected[g]);
+  }
+}
+
+int run_montecarlo(const MonteCarloCommandOptions& given) {
   const char* me = "georef montecarlo";
+  MonteCarloCommandOptions o;
+  try {
+    o = with_project_navigation(
+        given, hp::read_project_navigation(std::filesystem::path(given.dir) / "project.json"));
+  } catch (const hp::ProjectError& e) {
+    std::fprintf(stderr, "%s: %s\n", me, e.what());
+    return 1;
+  }
   try {
     const hc::MonteCarloOptions mo = options_of(o);
     std::vector<int> strips;
@@ -119,22 +200,23 @@ int run_montecarlo(const MonteCarloCommandOptions& o) {
                   mo.truth.group_correlation_time_s(0), mo.truth.group_correlation_time_s(3));
     std::printf("%s: %s on %s, %d runs (%d failed); navigation errors of the truth: %s\n", me,
                 o.method.c_str(), o.dir.c_str(), r.runs, r.failed, model);
-    std::printf("%-16s %14s %12s %12s %7s %15s\n", "parameter", "truth", "RMS error", "mean sigma",
-                "ratio", "beyond 3 sigma");
+    std::printf("%-16s %14s %12s %12s %7s %15s %6s\n", "parameter", "truth", "RMS error",
+                "mean sigma", "ratio", "beyond 3 sigma", "RMS z");
     double worst = 0.0;
     std::string worst_name;
     for (const hc::MonteCarloParameter& p : r.parameters) {
       const bool angle = p.unit == "mgon";
-      std::printf("%-16s %10.*f %-3s %8.*f %-3s %8.*f %-3s %7.2f %13.1f %%\n", p.name.c_str(),
-                  angle ? 6 : 4, p.truth, angle ? "deg" : "m", angle ? 3 : 4, p.rms_error,
-                  p.unit.c_str(), angle ? 3 : 4, p.mean_sigma, p.unit.c_str(), p.ratio,
-                  100.0 * p.beyond_3_sigma);
+      std::printf("%-16s %10.*f %-3s %8.*f %-3s %8.*f %-3s %7.2f %13.1f %% %6.2f\n",
+                  p.name.c_str(), angle ? 6 : 4, p.truth, angle ? "deg" : "m", angle ? 3 : 4,
+                  p.rms_error, p.unit.c_str(), angle ? 3 : 4, p.mean_sigma, p.unit.c_str(),
+                  p.ratio, 100.0 * p.beyond_3_sigma, p.rms_z);
       const double off = std::max(p.ratio, p.ratio > 0.0 ? 1.0 / p.ratio : 0.0);
       if (off > worst) {
         worst = off;
         worst_name = p.name;
       }
     }
+    if (r.noise_recovery) print_noise_recovery(*r.noise_recovery);
     if (r.runs - r.failed < 2) throw std::runtime_error("fewer than 2 runs succeeded");
     // With N runs the ratio itself scatters by about 1 / sqrt(2 N).
     const double spread = 1.0 / std::sqrt(2.0 * (r.runs - r.failed));
@@ -174,22 +256,26 @@ void add_montecarlo_command(CLI::App& app) {
   cmd->add_option("--runs", o->runs, "number of noisy copies (>= 2)")->capture_default_str();
   cmd->add_option("--seed", o->seed, "random seed")->capture_default_str();
   cmd->add_option("--truth-correlation-s", o->truth_correlation_s,
-                  "correlation time of the simulated navigation errors (s; 0: white)")
-      ->capture_default_str();
+                  "correlation time of the simulated navigation errors (s; 0: white; default: "
+                  "project.json's navigation.position_correlation_s, else 0)");
   cmd->add_option("--truth-attitude-correlation-s", o->truth_attitude_correlation_s,
                   "the simulated attitude errors' own correlation time (s; default: "
                   "--truth-correlation-s)");
   cmd->add_option("--attitude-correlation-s", o->attitude_correlation_s,
-                  "the model's attitude T for one-step-corr and two-step-corr (default: "
-                  "--correlation-s)");
+                  "the model's attitude T (default: --correlation-s)");
   cmd->add_option("--correlation-s", o->correlation_s,
-                  "the model's T for one-step-corr and two-step-corr (default 600 s)");
+                  "the model's T: one-step-corr and two-step-corr (default 600 s), the two-step's "
+                  "covariance (default 0)");
   cmd->add_option("--nav-position-sigma-m", o->nav_position_sigma_m,
                   "E,N,U sigmas of the navigation errors, where nav.csv has none (m)")
       ->delimiter(',');
   cmd->add_option("--nav-attitude-sigma-mgon", o->nav_attitude_sigma_mgon,
                   "roll,pitch,heading sigmas, where nav.csv has none (mgon)")
       ->delimiter(',');
+  cmd->add_option("--noise-model", o->noise_model,
+                  "given (the --nav-* sigmas and --correlation-s) or estimate: each run fits its "
+                  "own model from its data (REML) and the recovered model is compared with the "
+                  "truth's (default: project.json's navigation.noise_model, else given)");
   cmd->add_option("--strips", o->strips, "only these strips, e.g. 1,3-5");
   cmd->add_option("--images", o->images, "only these images");
   cmd->add_option("--control", o->control, "these ground points are control, the rest check");

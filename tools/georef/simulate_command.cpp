@@ -22,6 +22,7 @@ struct SimulateOptions {
   std::vector<double> nav_position_sigma_m;
   std::vector<double> nav_attitude_sigma_mgon;
   double nav_correlation_s = -1.0;
+  double nav_attitude_correlation_s = 0.0;
   std::vector<double> gnss_bias_m;
   double blunders = 0.0;
   std::vector<double> blunder_um;
@@ -67,6 +68,7 @@ int run_simulate(const SimulateOptions& o) {
           triple(o.nav_attitude_sigma_mgon, "--nav-attitude-sigma-mgon", "R,P,H in mgon");
     }
     if (o.nav_correlation_s >= 0.0) config.nav_correlation_s = o.nav_correlation_s;
+    config.nav_attitude_correlation_s = o.nav_attitude_correlation_s;
     if (!o.gnss_bias_m.empty()) {
       config.gnss_bias_m = triple(o.gnss_bias_m, "--gnss-bias-m", "E,N,U in metres");
     }
@@ -147,7 +149,10 @@ void add_simulate_command(CLI::App& app) {
                   "navigation attitude errors roll,pitch,heading, mgon (default 8,8,10)")
       ->delimiter(',');
   cmd->add_option("--nav-correlation-s", o->nav_correlation_s,
-                  "correlation time T of the navigation errors, s (default 600)");
+                  "correlation time T of the navigation errors, s (default 600); the position "
+                  "errors' when --nav-attitude-correlation-s is given");
+  cmd->add_option("--nav-attitude-correlation-s", o->nav_attitude_correlation_s,
+                  "the attitude errors' own T, s (default: --nav-correlation-s)");
   cmd->add_option("--gnss-bias-m", o->gnss_bias_m, "constant GNSS position bias E,N,U, m")
       ->delimiter(',');
   cmd->add_option("--blunders", o->blunders, "fraction of image points with a blunder (0..1)");

@@ -106,6 +106,8 @@ AtProblem build_at_problem(const hp::Project& project, const AtOptions& options)
     // Which points take part, and their initial coordinates.
     std::vector<bool> use_point(project.points.size(), false);
     std::vector<std::optional<Eigen::Vector3d>> start(project.points.size());
+    std::vector<std::string> no_depth;  // "tie 'T0328'"
+    double no_depth_max_deg = 0.0;
     for (std::size_t j = 0; j < project.points.size(); ++j) {
       const hp::Point& pt = project.points[j];
       const bool control =
@@ -128,13 +130,27 @@ AtProblem build_at_problem(const hp::Project& project, const AtOptions& options)
       }
       const double angle = largest_base_angle_deg(*start[j], rays[j]);
       if (angle < kMinBaseAngleDeg) {
-        char buf[64];
-        std::snprintf(buf, sizeof buf, "%.2f", angle);
-        at.warnings.push_back(what + " point '" + pt.id + "' is seen under at most " + buf +
-                              " deg (no depth): left out of the AT");
+        no_depth.push_back(what + " '" + pt.id + "'");
+        no_depth_max_deg = std::max(no_depth_max_deg, angle);
         continue;
       }
       use_point[j] = true;
+    }
+    // One line for all of them (a strip flown back and forth leaves dozens).
+    if (!no_depth.empty()) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.2f", no_depth_max_deg);
+      std::string list;
+      for (std::size_t k = 0; k < no_depth.size(); ++k) {
+        if (k == 12) {
+          list += ", ... (" + std::to_string(no_depth.size() - k) + " more)";
+          break;
+        }
+        list += (k == 0 ? "" : ", ") + no_depth[k];
+      }
+      at.warnings.push_back(std::to_string(no_depth.size()) + " point" +
+                            (no_depth.size() == 1 ? " is" : "s are") + " seen under at most " +
+                            buf + " deg (no depth): left out of the AT: " + list);
     }
     std::vector<std::size_t> per_image(project.images.size(), 0);
     for (const hp::ImagePoint& ip : project.image_points) {

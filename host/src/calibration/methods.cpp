@@ -59,6 +59,7 @@ std::shared_ptr<const TwoStepResult> cached_two_step(const hp::Project& selected
   if (cache != nullptr && cache->two_step) return cache->two_step;
   TwoStepOptions ts = o.two_step;
   ts.weights = TwoStepWeights::diagonal;
+  ts.navigation_model = o.navigation;
   auto r = std::make_shared<const TwoStepResult>(two_step(selected, at, ts));
   if (cache != nullptr) cache->two_step = r;
   return r;
@@ -141,6 +142,37 @@ std::string method_list() {
   return out;
 }
 
+std::vector<std::string> variance_factor_warnings(const MethodRun& run) {
+  constexpr double kLow = 0.25, kHigh = 4.0;
+  std::vector<std::string> out;
+  const std::string advice =
+      ": the navigation sigmas (nav.csv's, the --nav-* options or the defaults) do not match the "
+      "scatter of the discrepancies, and the calibration's sigmas are off by the square root; "
+      "--noise-model estimate fits them";
+  if (run.two_step) {
+    static const char* kNames[6] = {"lever x",    "lever y",    "lever z",
+                                    "rotation x", "rotation y", "rotation z"};
+    std::string bad;
+    for (int k = 0; k < 6; ++k) {
+      const double f = run.two_step->variance_factor[k];
+      if (f < kLow || f > kHigh) {
+        bad += (bad.empty() ? "" : ", ") + std::string(kNames[k]) + " " + format_fixed(f, 2);
+      }
+    }
+    if (!bad.empty()) {
+      out.push_back("the two-step's variance factors are far from 1 (" + bad +
+                    "; expected 0.25-4)" + advice);
+    }
+  } else if (run.method == "two-step-corr" && run.calibration && run.calibration->variance_factor) {
+    const double f = *run.calibration->variance_factor * *run.calibration->variance_factor;
+    if (f < kLow || f > kHigh) {
+      out.push_back("two-step-corr's variance factor is " + format_fixed(f, 2) +
+                    " (expected 0.25-4)" + advice);
+    }
+  }
+  return out;
+}
+
 MethodRun run_method(const std::string& method, const hp::Project& selected, const MethodOptions& o,
                      MethodCache* cache) {
   const auto& names = method_names();
@@ -168,13 +200,30 @@ MethodRun run_method(const std::string& method, const hp::Project& selected, con
     return r;
   }
 
+  // The model the method runs with: the given one, or the estimate.
+  NavigationErrorModel model = o.navigation;
+  if (o.estimate_navigation) {
+    const std::shared_ptr<const AtResult> at = cached_at(selected, o, cache);
+    const std::shared_ptr<const TwoStepResult> ts = cached_two_step(selected, *at, o, cache);
+    NoiseModelEstimateOptions eo;
+    eo.max_gap_s = o.navigation.max_gap_s;
+    r.noise_model = estimate_noise_model(selected, *at, *ts, eo);
+    model = r.noise_model->model(o.navigation);
+  }
+  const auto record = [&](const NavigationErrorModel& m) {
+    hp::NavigationModelRecord rec = model_record(m);
+    rec.source = o.estimate_navigation ? "estimated" : "given";
+    return rec;
+  };
+
   if (method == "two-step" || method == "two-step-full") {
     r.at = cached_at(selected, o, cache);
-    if (method == "two-step") {
+    if (method == "two-step" && !o.estimate_navigation) {
       r.two_step = cached_two_step(selected, *r.at, o, cache);
     } else {
       TwoStepOptions ts = o.two_step;
-      ts.weights = TwoStepWeights::full;
+      ts.weights = method == "two-step" ? TwoStepWeights::diagonal : TwoStepWeights::full;
+      ts.navigation_model = model;
       r.two_step = std::make_shared<const TwoStepResult>(two_step(selected, *r.at, ts));
     }
     r.calibration = to_calibration(selected, *r.at, *r.two_step, o.nominal_mount.boresight);
@@ -184,7 +233,13 @@ MethodRun run_method(const std::string& method, const hp::Project& selected, con
     r.note = at_line(*r.at) + "; two-step " + to_string(r.two_step->weights) + " weights, " +
              std::to_string(r.two_step->iterations) + " iterations" +
              (r.two_step->converged ? "" : " (not converged)") + ", " +
-             to_string(r.two_step->covariance) + " covariance";
+             to_string(r.two_step->covariance) + " covariance" +
+             (model.correlated()
+                  ? ", navigation T " + format_fixed(model.group_correlation_time_s(0), 0) +
+                        " s (position), " + format_fixed(model.group_correlation_time_s(3), 0) +
+                        " s (attitude)"
+                  : "");
+    r.calibration->navigation_model = record(model);
     r.not_converged = at_not_converged(*r.at);
     if (r.not_converged.empty() && !r.two_step->converged) {
       r.not_converged = "the two-step estimate did not converge (" +
@@ -197,10 +252,14 @@ MethodRun run_method(const std::string& method, const hp::Project& selected, con
 
   std::string how;
   const core::CameraMount start = mount_start(method, selected, o, cache, how);
-  NavigationErrorModel navigation = o.navigation;
-  navigation.correlation_time_s = method == "one-step" ? 0.0 : o.correlation_time_s;
-  navigation.attitude_correlation_time_s =
-      method == "one-step" ? std::nullopt : o.attitude_correlation_time_s;
+  NavigationErrorModel navigation = model;
+  if (method == "one-step") {
+    navigation.correlation_time_s = 0.0;
+    navigation.attitude_correlation_time_s = std::nullopt;
+  } else if (!o.estimate_navigation) {
+    navigation.correlation_time_s = o.correlation_time_s;
+    navigation.attitude_correlation_time_s = o.attitude_correlation_time_s;
+  }
   std::vector<std::string> images, control;
   if (method == "one-step" || method == "one-step-corr") {
     OneStepOptions os;
@@ -216,7 +275,7 @@ MethodRun run_method(const std::string& method, const hp::Project& selected, con
     used_by(selected, one.at, images, control);
     r.calibration =
         to_calibration(selected, one.estimate, images, control, o.nominal_mount.boresight);
-    r.calibration->navigation_model = model_record(navigation);
+    r.calibration->navigation_model = record(navigation);
     r.sigma0_um = one.estimate.sigma0_um;
     r.note = method + ": " + std::to_string(one.estimate.iterations) + " iterations" +
              (one.estimate.converged ? "" : " (not converged)") + ", sigma0 " +
@@ -227,6 +286,15 @@ MethodRun run_method(const std::string& method, const hp::Project& selected, con
                         format_fixed(one.estimate.sigma0_um, 1) + " um)";
     }
     r.warnings = one.at.at.warnings;
+    if (method == "one-step" && r.noise_model &&
+        (r.noise_model->position.p_white < 1e-3 || r.noise_model->attitude.p_white < 1e-3)) {
+      r.warnings.push_back(
+          "the estimated navigation errors are correlated in time (T " +
+          format_fixed(r.noise_model->position.correlation_time_s, 0) + " s position, " +
+          format_fixed(r.noise_model->attitude.correlation_time_s, 0) +
+          " s attitude): one-step takes them as white and its sigmas are too optimistic; use "
+          "--method one-step-corr");
+    }
     for (const std::string& p : one.poorly_determined) {
       r.warnings.push_back("poorly determined: " + p);
     }
@@ -240,7 +308,7 @@ MethodRun run_method(const std::string& method, const hp::Project& selected, con
     used_by(selected, *r.at, images, control);
     r.calibration =
         to_calibration(selected, corr.estimate, images, control, o.nominal_mount.boresight);
-    r.calibration->navigation_model = model_record(navigation);
+    r.calibration->navigation_model = record(navigation);
     // Its own adjustment has discrepancies only: its sigma0 is unitless; the image observations'
     // sigma0 is the AT's it started from.
     r.calibration->variance_factor = corr.estimate.sigma0;

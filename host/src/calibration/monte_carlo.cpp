@@ -1,7 +1,9 @@
 #include "georef/host/calibration/monte_carlo.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "georef/core/camera_mount.hpp"
 #include "georef/core/rotation.hpp"
@@ -115,6 +117,58 @@ hp::Project perturbed(const Truth& truth, const MonteCarloOptions& o, std::mt199
 
 }  // namespace
 
+namespace {
+
+MonteCarloNoiseRecovery noise_recovery(const std::vector<NoiseModelEstimate>& estimates,
+                                       const NavigationErrorModel& truth) {
+  MonteCarloNoiseRecovery r;
+  r.runs = static_cast<int>(estimates.size());
+  const double n = static_cast<double>(estimates.size());
+  const auto group = [](const NoiseModelEstimate& e, int g) -> const NoiseGroupEstimate& {
+    return g == 0 ? e.position : e.attitude;
+  };
+  for (int c = 0; c < 6; ++c) {
+    const auto k = static_cast<std::size_t>(c);
+    r.truth_sigma[k] = truth.sigma[k];
+    double sum = 0.0, sum2 = 0.0, sum_sd = 0.0;
+    for (const NoiseModelEstimate& e : estimates) {
+      const NoiseGroupEstimate& g = group(e, c / 3);
+      const double s = g.sigma[static_cast<std::size_t>(c % 3)];
+      sum += s, sum2 += s * s, sum_sd += g.sigma_sd[static_cast<std::size_t>(c % 3)];
+    }
+    r.mean_sigma[k] = sum / n;
+    r.spread_sigma[k] = n > 1 ? std::sqrt(std::max(sum2 - sum * sum / n, 0.0) / (n - 1)) : 0.0;
+    r.mean_sigma_sd[k] = sum_sd / n;
+  }
+  for (int g = 0; g < 2; ++g) {
+    const auto k = static_cast<std::size_t>(g);
+    r.truth_T_s[k] = truth.group_correlation_time_s(3 * g);
+    std::vector<double> T;
+    int covered = 0, rejected = 0;
+    for (const NoiseModelEstimate& e : estimates) {
+      const NoiseGroupEstimate& ge = group(e, g);
+      T.push_back(ge.correlation_time_s);
+      covered += ge.correlation_time_low_s <= r.truth_T_s[k] &&
+                         r.truth_T_s[k] <= ge.correlation_time_high_s
+                     ? 1
+                     : 0;
+      rejected += ge.p_white < 0.01 ? 1 : 0;
+    }
+    std::sort(T.begin(), T.end());
+    const auto quantile = [&](double q) {
+      return T[static_cast<std::size_t>(std::lround(q * static_cast<double>(T.size() - 1)))];
+    };
+    r.median_T_s[k] = quantile(0.5);
+    r.low_quartile_T_s[k] = quantile(0.25);
+    r.high_quartile_T_s[k] = quantile(0.75);
+    r.T_interval_coverage[k] = covered / n;
+    r.white_rejected[k] = rejected / n;
+  }
+  return r;
+}
+
+}  // namespace
+
 MonteCarloResult monte_carlo(const hp::Project& project, const MonteCarloOptions& options,
                              const std::function<void(int, int)>& on_run) {
   if (options.runs < 2) throw CalibrationError("monte carlo: at least 2 runs");
@@ -127,14 +181,18 @@ MonteCarloResult monte_carlo(const hp::Project& project, const MonteCarloOptions
   const std::array<double, 3> truth_opk_deg{core::rad_to_deg(truth.mount.boresight.omega_rad),
                                             core::rad_to_deg(truth.mount.boresight.phi_rad),
                                             core::rad_to_deg(truth.mount.boresight.kappa_rad)};
-  std::array<double, 6> sum_e{}, sum_e2{}, sum_sigma{};
+  std::array<double, 6> sum_e{}, sum_e2{}, sum_sigma{}, sum_z2{};
   std::array<int, 6> beyond{};
   std::mt19937_64 rng(options.seed);
+  std::vector<NoiseModelEstimate> estimates;
   for (int run = 1; run <= options.runs; ++run) {
     const hp::Project p = perturbed(truth, options, rng);
     ++out.runs;
+    MonteCarloRun& record = out.run_records.emplace_back();
     try {
       const MethodRun r = run_method(options.method, p, options.method_options);
+      if (r.noise_model) estimates.push_back(*r.noise_model);
+      record.noise_model = r.noise_model;
       if (!r.calibration || !r.not_converged.empty() || !r.calibration->boresight_sigma_mgon ||
           !r.calibration->lever_arm_sigma_m) {
         ++out.failed;
@@ -152,13 +210,18 @@ MonteCarloResult monte_carlo(const hp::Project& project, const MonteCarloOptions
             e = c.lever_arm_m[k - 3] - truth.mount.lever_b[k - 3];
             sigma = (*c.lever_arm_sigma_m)[k - 3];
           }
+          record.error[static_cast<std::size_t>(k)] = e;
+          record.sigma[static_cast<std::size_t>(k)] = sigma;
+          record.ok = true;
           sum_e[k] += e;
           sum_e2[k] += e * e;
           sum_sigma[k] += sigma;
+          sum_z2[k] += sigma > 0.0 ? (e / sigma) * (e / sigma) : 0.0;
           beyond[k] += std::fabs(e) > 3.0 * sigma ? 1 : 0;
         }
       }
-    } catch (const CalibrationError&) {
+    } catch (const CalibrationError& e) {
+
       ++out.failed;
     }
     if (on_run) on_run(run, options.runs);
@@ -175,7 +238,9 @@ MonteCarloResult monte_carlo(const hp::Project& project, const MonteCarloOptions
     m.mean_sigma = sum_sigma[k] / ok;
     m.ratio = m.mean_sigma > 0.0 ? m.rms_error / m.mean_sigma : 0.0;
     m.beyond_3_sigma = static_cast<double>(beyond[k]) / ok;
+    m.rms_z = std::sqrt(sum_z2[k] / ok);
   }
+  if (!estimates.empty()) out.noise_recovery = noise_recovery(estimates, options.truth);
   return out;
 }
 

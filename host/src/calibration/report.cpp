@@ -320,6 +320,29 @@ std::string format_report_html(const ReportInput& in) {
     if (c.iterations) o << ", " << *c.iterations << " iterations";
     o << ", " << c.images.size() << " images, " << c.control_points.size()
       << " control points</p>\n";
+    if (c.navigation_model) {
+      // The navigation error model the method weighted the navigation with.
+      const hp::NavigationModelRecord& m = *c.navigation_model;
+      o << "<h3>Navigation error model (" << esc(m.source) << ")</h3>\n"
+        << "<table id=\"navigation-model\">\n<tr><th class=\"l\">group</th><th>sigma</th>"
+           "<th>correlation time T</th></tr>\n";
+      const auto three = [](const std::optional<std::array<double, 3>>& a, double f, int d,
+                            const char* unit) {
+        if (!a) return std::string("nav.csv's columns");
+        return num((*a)[0] * f, d) + " " + num((*a)[1] * f, d) + " " + num((*a)[2] * f, d) + " " +
+               unit;
+      };
+      const auto T = [](double t) { return t > 0.0 ? num(t, 0) + " s" : std::string("0 (white)"); };
+      o << "<tr><td class=\"l\">position east north up</td><td>"
+        << three(m.position_sigma_m, 100.0, 2, "cm") << "</td><td>" << T(m.correlation_time_s)
+        << "</td></tr>\n<tr><td class=\"l\">attitude roll pitch heading</td><td>"
+        << three(m.attitude_sigma_mgon, 1.0, 2, "mgon") << "</td><td>"
+        << T(m.attitude_correlation_time_s) << "</td></tr>\n</table>\n<p>"
+        << (m.row_sigmas ? "nav.csv's per-row sigmas replace these where a row has them."
+                         : "One sigma per component for every image (nav.csv's sigma columns "
+                           "not used).")
+        << "</p>\n";
+    }
     const std::size_t n = c.correlation_names.size();
     if (n > 0 && c.correlation.size() == n * n) {
       o << "<h3>Correlations</h3>\n<table id=\"correlation\">\n<tr><th></th>";

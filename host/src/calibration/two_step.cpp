@@ -40,7 +40,7 @@ TwoStepResult two_step(const hp::Project& project, const AtResult& at,
   r.weights = options.weights;
   r.navigation_covariance = options.navigation_covariance;
   r.images.resize(n);
-  std::vector<Matrix6d> W(n), T_of(n), cov_nav(n, Matrix6d::Zero());
+  std::vector<Matrix6d> W(n), T_of(n), cov_nav(n, Matrix6d::Zero()), F_sigma(n, Matrix6d::Zero());
   bool every_image_has_nav_sigmas = true;
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t pi = at.at.project_image[i];
@@ -59,26 +59,35 @@ TwoStepResult two_step(const hp::Project& project, const AtResult& at,
     T.bottomRightCorner<3, 3>().setIdentity();
     d.cov = T * s.cov_pose[i] * T.transpose();
     T_of[i] = T;
-    every_image_has_nav_sigmas = every_image_has_nav_sigmas && im.sigmas.has_value();
-    if (options.navigation_covariance && im.sigmas) {
+    // The navigation's sigmas: the model's (row sigmas where it takes them), else nav.csv's.
+    std::optional<std::array<double, 6>> nav_sigma;  // east, north, up (m); roll, pitch, heading
+    if (options.navigation_model) {
+      nav_sigma = navigation_sigma(im, *options.navigation_model);
+    } else if (im.sigmas) {
       const hp::NavSigmas& ns = *im.sigmas;
-      // Position: the IMU position error (NED sigmas) enters a_b as -R_b_L dp_imu_L. (The
-      // attitude error's effect on a_b, |dtheta| |p_c - p_imu| ~ 1e-4 * 0.3 m, is neglected.)
+      nav_sigma = std::array<double, 6>{ns.east_m,   ns.north_m,   ns.down_m,
+                                        ns.roll_rad, ns.pitch_rad, ns.heading_rad};
+    }
+    every_image_has_nav_sigmas = every_image_has_nav_sigmas && nav_sigma.has_value();
+    if (options.navigation_covariance && nav_sigma) {
+      // Position: the IMU position error (east, north, up) enters a_b as -R_b_n P dp_imu, P the
+      // ENU-to-NED permutation. (The attitude error's effect on a_b, |dtheta| |p_c - p_imu| ~
+      // 1e-4 * 0.3 m, is neglected.)
       const Eigen::Matrix3d R_L_n = project.frame.R_L_n(im.imu.lat_rad, im.imu.lon_rad);
-      const Eigen::Vector3d var_ned(ns.north_m * ns.north_m, ns.east_m * ns.east_m,
-                                    ns.down_m * ns.down_m);
-      const Eigen::Matrix3d R_b_n = R_b_L * R_L_n;
-      cov_nav[i].topLeftCorner<3, 3>() = R_b_n * var_ned.asDiagonal() * R_b_n.transpose();
+      Eigen::Matrix3d P_ned_enu;
+      P_ned_enu << 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0;
       // Attitude: R_n_b(rph + e) = R_n_b exp([E e]x), E the body-frame rate matrix of the
       // aerospace sequence; in R_b_c_i = R_b_n(nav) R_n_c this is R_b_c exp(-[R_c_b E e]x).
       const double sr = std::sin(im.rph.roll_rad), cr = std::cos(im.rph.roll_rad);
       const double sp = std::sin(im.rph.pitch_rad), cp = std::cos(im.rph.pitch_rad);
       Eigen::Matrix3d E;
       E << 1.0, 0.0, -sp, 0.0, cr, sr * cp, 0.0, -sr, cr * cp;
-      const Eigen::Vector3d var_rph(ns.roll_rad * ns.roll_rad, ns.pitch_rad * ns.pitch_rad,
-                                    ns.heading_rad * ns.heading_rad);
-      const Eigen::Matrix3d M = d.R_b_c.transpose() * E;
-      cov_nav[i].bottomRightCorner<3, 3>() = M * var_rph.asDiagonal() * M.transpose();
+      Matrix6d F = Matrix6d::Zero();
+      F.topLeftCorner<3, 3>() = -(R_b_L * R_L_n) * P_ned_enu;
+      F.bottomRightCorner<3, 3>() = -d.R_b_c.transpose() * E;
+      for (int c = 0; c < 6; ++c) F.col(c) *= (*nav_sigma)[static_cast<std::size_t>(c)];
+      F_sigma[i] = F;
+      cov_nav[i] = F * F.transpose();
       d.cov += cov_nav[i];
     }
     d.cov = 0.5 * (d.cov + d.cov.transpose()).eval();
@@ -171,6 +180,30 @@ TwoStepResult two_step(const hp::Project& project, const AtResult& at,
     }
     r.cov = cov + (*s.pose_functional_covariance)(G);
     r.covariance = TwoStepCovariance::propagated;
+  }
+  // Navigation errors correlated in time: the cross-image terms of the navigation's part,
+  // sum_(i != j) B_i R_ij B_j^T with B_i = A_i F_i diag(sigma_i) and R_ij the product of the
+  // links' rho (per component) between i and j. Along a chain in time order,
+  // H_k = B_k + H_(k-1) diag(rho_k) sums B_j R_jk over j <= k, and the cross terms are
+  // sum_k (B_k H_k^T + H_k B_k^T - 2 B_k B_k^T).
+  if (options.navigation_model && options.navigation_model->correlated() &&
+      options.navigation_covariance && every_image_has_nav_sigmas) {
+    std::vector<double> times(n);
+    for (std::size_t i = 0; i < n; ++i) times[i] = r.images[i].time_s;
+    const std::vector<ChainLink> links = navigation_chains(times, *options.navigation_model);
+    Matrix6d H = Matrix6d::Zero(), cross = Matrix6d::Zero();
+    for (const ChainLink& link : links) {
+      const Matrix6d B = Ninv * W[link.item] * F_sigma[link.item];
+      if (link.previous == ChainLink::npos) {
+        H = B;
+      } else {
+        H = B + H * rho_of_link(link).asDiagonal();
+      }
+      cross += B * H.transpose() + H * B.transpose() - 2.0 * B * B.transpose();
+    }
+    // (In the independent-images fallback the variance factors scale the per-image part only:
+    // the cross terms are the a priori model's.)
+    r.cov += cross;
   }
   r.cov = 0.5 * (r.cov + r.cov.transpose()).eval();
 

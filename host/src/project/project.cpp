@@ -460,6 +460,71 @@ std::optional<ProjectCrs> read_project_crs(const fs::path& path) {
   return crs;
 }
 
+std::optional<NavigationSettings> read_project_navigation(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return std::nullopt;
+  const nlohmann::json j = read_json_file(path);
+  if (!j.contains("navigation")) return std::nullopt;
+  const nlohmann::json& n = j["navigation"];
+  const auto fail = [&](const std::string& key, const std::string& expected) {
+    throw ProjectError(path.string() + ": 'navigation." + key + "': expected " + expected);
+  };
+  if (!n.is_object()) fail("", "an object");
+  static const char* const kKeys[] = {"position_sigma_m",       "attitude_sigma_mgon",
+                                      "row_sigmas",             "position_correlation_s",
+                                      "attitude_correlation_s", "max_gap_s",
+                                      "noise_model"};
+  for (const auto& [key, value] : n.items()) {
+    if (std::find(std::begin(kKeys), std::end(kKeys), key) == std::end(kKeys)) {
+      throw ProjectError(path.string() + ": 'navigation." + key +
+                         "': unknown key (known: position_sigma_m, attitude_sigma_mgon, "
+                         "row_sigmas, position_correlation_s, attitude_correlation_s, "
+                         "max_gap_s, noise_model)");
+    }
+  }
+  NavigationSettings s;
+  const auto triple = [&](const char* key, const char* unit) -> std::optional<std::array<double, 3>> {
+    if (!n.contains(key)) return std::nullopt;
+    const nlohmann::json& a = n[key];
+    const std::string expected = std::string("an array of 3 numbers > 0 (") + unit + ")";
+    if (!a.is_array() || a.size() != 3) fail(key, expected);
+    std::array<double, 3> out{};
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (!a[k].is_number() || !(a[k].get<double>() > 0.0) || !std::isfinite(a[k].get<double>())) {
+        fail(key, expected);
+      }
+      out[k] = a[k].get<double>();
+    }
+    return out;
+  };
+  const auto seconds = [&](const char* key, bool zero_ok) -> std::optional<double> {
+    if (!n.contains(key)) return std::nullopt;
+    const nlohmann::json& v = n[key];
+    const double x = v.is_number() ? v.get<double>() : -1.0;
+    if (!v.is_number() || !std::isfinite(x) || x < 0.0 || (!zero_ok && x == 0.0)) {
+      fail(key, zero_ok ? "a number >= 0 (seconds; 0: white)" : "a number > 0 (seconds)");
+    }
+    return x;
+  };
+  s.position_sigma_m = triple("position_sigma_m", "metres: east, north, up");
+  s.attitude_sigma_mgon = triple("attitude_sigma_mgon", "mgon: roll, pitch, heading");
+  if (n.contains("row_sigmas")) {
+    if (!n["row_sigmas"].is_boolean()) fail("row_sigmas", "true or false");
+    s.row_sigmas = n["row_sigmas"].get<bool>();
+  }
+  s.position_correlation_s = seconds("position_correlation_s", true);
+  s.attitude_correlation_s = seconds("attitude_correlation_s", true);
+  s.max_gap_s = seconds("max_gap_s", false);
+  if (n.contains("noise_model")) {
+    const nlohmann::json& v = n["noise_model"];
+    if (!v.is_string() || (v.get<std::string>() != "given" && v.get<std::string>() != "estimate")) {
+      fail("noise_model", "\"given\" or \"estimate\"");
+    }
+    s.noise_model = v.get<std::string>();
+  }
+  return s;
+}
+
 std::string frame_note(const Project& project) {
   std::string note =
       "frame: x_L_m y_L_m z_L_m in the local tangent frame L (x east, y north, z up, "

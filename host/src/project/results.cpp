@@ -123,6 +123,7 @@ std::string format_calibration_json(const Calibration& c) {
     n["row_sigmas"] = m.row_sigmas;
     n["correlation_time_s"] = m.correlation_time_s;
     n["attitude_correlation_time_s"] = m.attitude_correlation_time_s;
+    n["source"] = m.source;
     j["navigation_model"] = n;
   }
   if (!c.correlation_names.empty()) {
@@ -243,6 +244,13 @@ Calibration parse_calibration_json(const std::string& text, const std::string& n
         fail(name, "navigation_model.attitude_correlation_time_s", "a number >= 0 (seconds)");
       }
       m.attitude_correlation_time_s = a.get<double>();
+    }
+    if (n.contains("source")) {
+      if (!n["source"].is_string() ||
+          (n["source"].get<std::string>() != "given" && n["source"].get<std::string>() != "estimated")) {
+        fail(name, "navigation_model.source", "\"given\" or \"estimated\"");
+      }
+      m.source = n["source"].get<std::string>();
     }
     c.navigation_model = m;
   }

@@ -340,6 +340,9 @@ std::string check_config(const SimulationConfig& c) {
   if (!std::isfinite(c.nav_correlation_s) || c.nav_correlation_s <= 0.0) {
     return "--nav-correlation-s: expected a number > 0 (seconds)";
   }
+  if (!std::isfinite(c.nav_attitude_correlation_s) || c.nav_attitude_correlation_s < 0.0) {
+    return "--nav-attitude-correlation-s: expected a number > 0 (seconds)";
+  }
   for (double v : c.gnss_bias_m) {
     if (!std::isfinite(v) || std::abs(v) > 100.0)
       return "--gnss-bias-m: expected E,N,U within +-100 m";
@@ -522,11 +525,15 @@ Simulation simulate(const SimulationConfig& config) {
     std::array<double, 6> e{};
     for (std::size_t i = 0; i < sim.images.size(); ++i) {
       SimImage& im = sim.images[i];
-      const double rho =
-          i == 0 ? 0.0
-                 : std::exp(-(im.time_s - sim.images[i - 1].time_s) / config.nav_correlation_s);
-      const double q = std::sqrt(1.0 - rho * rho);
-      for (std::size_t c = 0; c < 6; ++c) e[c] = rho * e[c] + q * sigma[c] * rng.normal();
+      const double dt = i == 0 ? 0.0 : im.time_s - sim.images[i - 1].time_s;
+      const double T_attitude = config.nav_attitude_correlation_s > 0.0
+                                    ? config.nav_attitude_correlation_s
+                                    : config.nav_correlation_s;
+      for (std::size_t c = 0; c < 6; ++c) {
+        const double rho = i == 0 ? 0.0 : std::exp(-dt / (c < 3 ? config.nav_correlation_s : T_attitude));
+        const double q = std::sqrt(1.0 - rho * rho);
+        e[c] = rho * e[c] + q * sigma[c] * rng.normal();
+      }
       im.nav_error = e;
       const Eigen::Vector3d enu(e[0] + config.gnss_bias_m[0], e[1] + config.gnss_bias_m[1],
                                 e[2] + config.gnss_bias_m[2]);
@@ -779,6 +786,9 @@ void write_truth_json(const fs::path& path, const Simulation& sim) {
   line("    \"nav_position_sigma_m\": " + num3(c.nav_position_sigma_m) + ",\n");
   line("    \"nav_attitude_sigma_mgon\": " + num3(c.nav_attitude_sigma_mgon) + ",\n");
   line("    \"nav_correlation_s\": " + num(c.nav_correlation_s) + ",\n");
+  line("    \"nav_attitude_correlation_s\": " +
+       num(c.nav_attitude_correlation_s > 0.0 ? c.nav_attitude_correlation_s : c.nav_correlation_s) +
+       ",\n");
   line("    \"gnss_bias_m\": " + num3(c.gnss_bias_m) + ",\n");
   line("    \"sync_offset_ms\": " + num(c.sync_offset_ms) + ",\n");
   line("    \"blunder_fraction\": " + num(c.blunder_fraction) + ",\n");

@@ -25,6 +25,7 @@
 #include "georef/host/bundle/solver.hpp"
 #include "georef/host/calibration/at.hpp"
 #include "georef/host/calibration/navigation_errors.hpp"
+#include "georef/host/calibration/noise_model_estimate.hpp"
 #include "georef/host/calibration/one_step.hpp"
 #include "georef/host/calibration/two_step.hpp"
 #include "georef/host/project/project.hpp"
@@ -41,9 +42,14 @@ struct MethodOptions {
   /// The mount of the AT's initial poses (default boresight (180, 0, 180) deg, lever 0); omega
   /// and kappa of the result are given within +-180 deg of its boresight.
   core::CameraMount nominal_mount;
-  /// Navigation error model of one-step, one-step-corr and two-step-corr. Its correlation_time_s
-  /// is replaced per method: 0 for one-step, `correlation_time_s` for the -corr methods.
+  /// The navigation error model, the one every method uses (two-step: the navigation's part of
+  /// its weights and covariance, with the model's correlation times; one-step: white, the
+  /// model's sigmas; the -corr methods: the sigmas with `correlation_time_s` below).
   NavigationErrorModel navigation;
+  /// Estimate the model from the data first (noise_model_estimate.hpp, on the AT and the two-step
+  /// of the selection) and run the method with it: its sigmas (row sigmas off) and, but for the
+  /// one-step, its correlation times. The estimate is in MethodRun::noise_model.
+  bool estimate_navigation = false;
   /// T (s, > 0) of one-step-corr and two-step-corr (rho = exp(-dt / T), seed eq. 4): the
   /// position group's, and the attitude group's unless attitude_correlation_time_s is given.
   double correlation_time_s = 600.0;
@@ -93,10 +99,17 @@ struct MethodRun {
   /// when it did. A result with a reason here must not be handed over as a calibration.
   std::string not_converged;
   std::vector<std::string> warnings;
+  /// The estimated navigation model (MethodOptions::estimate_navigation).
+  std::optional<NoiseModelEstimate> noise_model;
   double seconds = 0.0;  ///< wall time of this call (cached work is not counted again)
   std::shared_ptr<const AtResult> at;             ///< the AT used (at, two-step*, *-corr start)
   std::shared_ptr<const TwoStepResult> two_step;  ///< two-step and two-step-full: the estimate
 };
+
+/// Warnings (one line each) when a method's variance factors are far from 1 (outside 0.25-4: the
+/// sigmas off by more than a factor 2): the navigation model does not match the scatter of the
+/// discrepancies. The two-step's per component, two-step-corr's one (its sigma0 squared).
+std::vector<std::string> variance_factor_warnings(const MethodRun& run);
 
 /// Runs `method` on `selected` (a project already cut to the calibration block, with the control
 /// roles of the run). CalibrationError (one line) for an unknown method (listing the known ones),

@@ -20,7 +20,9 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "georef/host/calibration/methods.hpp"
 #include "georef/host/project/project.hpp"
@@ -46,6 +48,33 @@ struct MonteCarloParameter {
   double mean_sigma = 0.0;      ///< unit, as the method reported it
   double ratio = 0.0;           ///< rms_error / mean_sigma
   double beyond_3_sigma = 0.0;  ///< share of runs with |error| > 3 reported sigma
+  /// RMS of error / reported sigma over the runs (honest: about 1); with sigmas that vary from
+  /// run to run (an estimated noise model) the fairer figure than `ratio`.
+  double rms_z = 0.0;
+};
+
+/// With MethodOptions::estimate_navigation: the estimated model against the truth's, over the
+/// runs whose estimate succeeded. Components: east, north, up (m); roll, pitch, heading (rad).
+struct MonteCarloNoiseRecovery {
+  int runs = 0;
+  std::array<double, 6> truth_sigma{};
+  std::array<double, 6> mean_sigma{};     ///< mean of the estimated sigmas
+  std::array<double, 6> spread_sigma{};   ///< their standard deviation over the runs
+  std::array<double, 6> mean_sigma_sd{};  ///< mean of the reported sigma_sd (honest: ~ spread)
+  std::array<double, 2> truth_T_s{};      ///< position, attitude
+  std::array<double, 2> median_T_s{};     ///< median of the estimated T
+  std::array<double, 2> low_quartile_T_s{}, high_quartile_T_s{};
+  /// Share of runs whose 95 % interval of T holds the truth (honest: ~0.95).
+  std::array<double, 2> T_interval_coverage{};
+  std::array<double, 2> white_rejected{};  ///< share of runs with p_white < 0.01
+};
+
+/// One run: its errors and reported sigmas (unit of each parameter), and the estimated model.
+struct MonteCarloRun {
+  bool ok = false;  ///< false: the method failed or did not converge
+  std::array<double, 6> error{};
+  std::array<double, 6> sigma{};
+  std::optional<NoiseModelEstimate> noise_model;
 };
 
 struct MonteCarloResult {
@@ -53,6 +82,8 @@ struct MonteCarloResult {
   int failed = 0;  ///< runs whose method failed or did not converge
   std::array<MonteCarloParameter, 6> parameters;
   double truth_misfit_m = 0.0;  ///< the truth's own check: camera pose from the navigation (m)
+  std::optional<MonteCarloNoiseRecovery> noise_recovery;
+  std::vector<MonteCarloRun> run_records;  ///< in run order
 };
 
 /// Runs the Monte Carlo. `on_run` (optional) after each run (1-based run, runs). Throws

@@ -33,6 +33,7 @@
 
 #include <array>
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,7 @@
 
 #include "georef/host/bundle/pose.hpp"
 #include "georef/host/calibration/at.hpp"
+#include "georef/host/calibration/navigation_errors.hpp"
 #include "georef/host/project/project.hpp"
 #include "georef/host/project/results.hpp"
 
@@ -65,6 +67,13 @@ struct TwoStepOptions {
   bool navigation_covariance = true;
   /// Propagate the AT's joint covariance when it is available (see the file comment).
   bool propagate_covariance = true;
+  /// The navigation error model (navigation_errors.hpp), the one every method uses: the
+  /// navigation covariance of an image comes from it (nav.csv's row sigmas where the model takes
+  /// them, else the model's sigmas), and with correlation times the covariance of the estimate
+  /// gains the cross-image terms sum_(i != j) A_i F_i Sigma_ij F_j^T A_j^T (F_i: eps to the
+  /// discrepancy; computed along the chains in linear time). Unset: nav.csv's sigmas where a row
+  /// has them, white (the seed's two-step).
+  std::optional<NavigationErrorModel> navigation_model;
 };
 
 /// One image's discrepancy (its observation of the mount).

@@ -6,6 +6,7 @@
 // the file (and line and column where there is one).
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <filesystem>
 #include <optional>
@@ -113,6 +114,19 @@ struct ProjectCrs {
   std::string description;                          ///< Crs::describe(), for messages and files
 };
 
+/// project.json's optional `navigation` object: the navigation error model of the flight
+/// (docs/project-folder.md, docs/calibration.md). Each key is optional; `georef calibrate` and
+/// `georef montecarlo` take them unless their own options say otherwise.
+struct NavigationSettings {
+  std::optional<std::array<double, 3>> position_sigma_m;     ///< east, north, up (m, > 0)
+  std::optional<std::array<double, 3>> attitude_sigma_mgon;  ///< roll, pitch, heading (> 0)
+  std::optional<bool> row_sigmas;  ///< nav.csv's own sigma columns replace them (default true)
+  std::optional<double> position_correlation_s;  ///< T of the position errors (s, >= 0; 0 white)
+  std::optional<double> attitude_correlation_s;  ///< T of the attitude errors (s, >= 0)
+  std::optional<double> max_gap_s;  ///< images further apart are separate recordings (s, > 0)
+  std::optional<std::string> noise_model;  ///< "given" or "estimate"
+};
+
 /// An image point of image_points.csv that the project does not use.
 struct LeftOutImagePoint {
   std::string image;
@@ -163,6 +177,9 @@ std::optional<Origin> read_project_json(const std::filesystem::path& path);
 /// project.json's optional `crs` (string) and `geoid_grid` (path); nullopt when the file or the
 /// key does not exist. The CRS is validated (PROJ); ProjectError names the file and the key.
 std::optional<ProjectCrs> read_project_crs(const std::filesystem::path& path);
+/// project.json's optional `navigation`; nullopt when the file or the key does not exist.
+/// ProjectError names the file and the key of a bad value (`navigation.position_sigma_m`: ...).
+std::optional<NavigationSettings> read_project_navigation(const std::filesystem::path& path);
 /// ground_points.csv with either lat_deg, lon_deg, h_m (WGS84, ellipsoidal) or x, y, z in `crs`
 /// (its heights orthometric when the CRS has a vertical datum).
 std::vector<GroundPoint> read_ground_points_csv(const std::filesystem::path& path,

@@ -38,6 +38,8 @@ struct NavigationModelRecord {
   bool row_sigmas = true;           ///< nav.csv's own sigma columns replace them where present
   double correlation_time_s = 0.0;  ///< T of exp(-dt/T) of the position errors; 0 = white
   double attitude_correlation_time_s = 0.0;  ///< the attitude errors' T
+  /// "given" (nav.csv, options, defaults) or "estimated" (`--noise-model estimate`).
+  std::string source = "given";
 };
 
 struct Calibration {
