@@ -100,10 +100,9 @@ TEST(ProjectMonteCarlo, PositionAndAttitudeGroupsWithTheirOwnCorrelationTimes) {
 
 // --noise-model estimate (noise_model_estimate.hpp): each run fits the model from its own data;
 // the recovered model against the truth's (GNSS 100 s, IMU 300 s), and the method run with it.
-// 8 runs (about 5 s each here); the 60-run figures are in docs/calibration.md. Bounds: the
-// sigmas' mean within 3 standard errors of the mean (spread / sqrt(8)) plus the REML estimate's
-// small-sample bias measured there (+10 % on east/north, whose AT share is largest); T's median
-// within a factor 2 (its 95 % interval spans about a factor 4 on this 1,100 s block).
+// 8 runs (about 3 s each here); the 60-run figures are in docs/calibration.md. Bounds: the
+// sigmas' mean within 3 standard errors of the mean (spread / sqrt(8)) and 5 %; T's median
+// within a factor 2 (its 95 % interval spans about a factor 4 on this block).
 TEST(ProjectMonteCarlo, EstimatedNoiseModelRecoversTheTruthAndKeepsTheMethodHonest) {
   const hp::Project p = block();
   hc::MonteCarloOptions o;
@@ -122,8 +121,7 @@ TEST(ProjectMonteCarlo, EstimatedNoiseModelRecoversTheTruthAndKeepsTheMethodHone
   for (int c = 0; c < 6; ++c) {
     std::printf("  component %d: truth %.4g, mean %.4g, spread %.3g, mean reported sd %.3g\n", c,
                 n.truth_sigma[c], n.mean_sigma[c], n.spread_sigma[c], n.mean_sigma_sd[c]);
-    const double bias = c < 2 ? 0.10 * n.truth_sigma[c] : 0.0;
-    EXPECT_NEAR(n.mean_sigma[c], n.truth_sigma[c] + bias,
+    EXPECT_NEAR(n.mean_sigma[c], n.truth_sigma[c],
                 3.0 * n.spread_sigma[c] / std::sqrt(8.0) + 0.05 * n.truth_sigma[c])
         << "component " << c;
     // The reported uncertainty of a sigma is its spread within a factor 2.
@@ -145,6 +143,30 @@ TEST(ProjectMonteCarlo, EstimatedNoiseModelRecoversTheTruthAndKeepsTheMethodHone
     std::printf("  %s: rms z %.2f\n", q.name.c_str(), q.rms_z);
     EXPECT_LT(q.rms_z, 1.8) << q.name;
     EXPECT_GT(q.rms_z, 0.4) << q.name;
+  }
+}
+
+// White navigation errors: the estimate finds them white (the AT's own correlation between
+// neighbouring images is modelled, and does not show as a navigation T), and the vertical and
+// attitude sigmas within 10 % (their spread is 1-7 %; the horizontal ones are hidden behind
+// the AT's ~30 cm there and not bounded here).
+TEST(ProjectMonteCarlo, EstimatedNoiseModelFindsWhiteErrorsWhite) {
+  hc::MonteCarloOptions o;
+  o.runs = 6;
+  o.seed = 9;
+  o.method = "two-step";
+  o.method_options.estimate_navigation = true;
+  const hc::MonteCarloResult r = hc::monte_carlo(block(), o);
+  print("two-step, estimated model, white truth", r);
+  EXPECT_EQ(r.failed, 0);
+  ASSERT_TRUE(r.noise_recovery);
+  const hc::MonteCarloNoiseRecovery& n = *r.noise_recovery;
+  for (int g = 0; g < 2; ++g) {
+    EXPECT_EQ(n.median_T_s[g], 0.0) << "group " << g;
+    EXPECT_LE(n.white_rejected[g], 1.0 / 6.0 + 1e-9) << "group " << g;
+  }
+  for (int c = 2; c < 6; ++c) {
+    EXPECT_NEAR(n.mean_sigma[c], n.truth_sigma[c], 0.10 * n.truth_sigma[c]) << "component " << c;
   }
 }
 

@@ -14,6 +14,7 @@
 #include "georef/core/units.hpp"
 #include "georef/host/calibration/at.hpp"
 #include "georef/host/calibration/monte_carlo.hpp"
+#include "georef/host/project/atomic_write.hpp"
 #include "georef/host/project/project.hpp"
 
 namespace georef::tools {
@@ -35,6 +36,7 @@ struct MonteCarloCommandOptions {
   std::vector<double> nav_attitude_sigma_mgon;
   std::string strips, images, control;
   std::string noise_model;  // empty: project.json's, else given
+  std::string runs_csv;
   bool quiet = false;
 };
 
@@ -142,6 +144,41 @@ hc::MonteCarloOptions options_of(const MonteCarloCommandOptions& o) {
   return m;
 }
 
+// --runs-csv: one row per run (docs/calibration.md, "georef montecarlo").
+void write_runs_csv(const std::string& path, const hc::MonteCarloResult& r) {
+  std::string out =
+      "run,ok,error_omega_mgon,error_phi_mgon,error_kappa_mgon,error_lever_x_m,error_lever_y_m,"
+      "error_lever_z_m,sigma_omega_mgon,sigma_phi_mgon,sigma_kappa_mgon,sigma_lever_x_m,"
+      "sigma_lever_y_m,sigma_lever_z_m,nav_sigma_east_m,nav_sigma_north_m,nav_sigma_up_m,"
+      "nav_sigma_roll_mgon,nav_sigma_pitch_mgon,nav_sigma_heading_mgon,position_T_s,"
+      "position_T_low_s,position_T_high_s,attitude_T_s,attitude_T_low_s,attitude_T_high_s\n";
+  char buf[64];
+  const auto add = [&](double v) {
+    std::snprintf(buf, sizeof buf, ",%.9g", v);
+    out += buf;
+  };
+  for (std::size_t i = 0; i < r.run_records.size(); ++i) {
+    const hc::MonteCarloRun& run = r.run_records[i];
+    out += std::to_string(i + 1) + (run.ok ? ",1" : ",0");
+    for (double v : run.error) add(v);
+    for (double v : run.sigma) add(v);
+    if (run.noise_model) {
+      const hc::NoiseModelEstimate& m = *run.noise_model;
+      for (double v : m.position.sigma) add(v);
+      for (double v : m.attitude.sigma) add(core::rad_to_mgon(v));
+      for (const hc::NoiseGroupEstimate* g : {&m.position, &m.attitude}) {
+        add(g->correlation_time_s);
+        add(g->correlation_time_low_s);
+        add(g->correlation_time_high_s);
+      }
+    } else {
+      out += ",,,,,,,,,,,,";
+    }
+    out += "\n";
+  }
+  hp::write_file_atomically(path, out);
+}
+
 // --noise-model estimate: the estimated model against the truth's.
 void print_noise_recovery(const hc::MonteCarloNoiseRecovery& n) {
   static const char* kNames[6] = {"east", "north", "up", "roll", "pitch", "heading"};
@@ -217,6 +254,7 @@ int run_montecarlo(const MonteCarloCommandOptions& given) {
       }
     }
     if (r.noise_recovery) print_noise_recovery(*r.noise_recovery);
+    if (!o.runs_csv.empty()) write_runs_csv(o.runs_csv, r);
     if (r.runs - r.failed < 2) throw std::runtime_error("fewer than 2 runs succeeded");
     // With N runs the ratio itself scatters by about 1 / sqrt(2 N).
     const double spread = 1.0 / std::sqrt(2.0 * (r.runs - r.failed));
@@ -276,6 +314,8 @@ void add_montecarlo_command(CLI::App& app) {
                   "given (the --nav-* sigmas and --correlation-s) or estimate: each run fits its "
                   "own model from its data (REML) and the recovered model is compared with the "
                   "truth's (default: project.json's navigation.noise_model, else given)");
+  cmd->add_option("--runs-csv", o->runs_csv,
+                  "write one row per run: errors, reported sigmas and the estimated model");
   cmd->add_option("--strips", o->strips, "only these strips, e.g. 1,3-5");
   cmd->add_option("--images", o->images, "only these images");
   cmd->add_option("--control", o->control, "these ground points are control, the rest check");

@@ -606,6 +606,38 @@ Eigen::MatrixXd PoseFunctionalCovariance::operator()(const Eigen::MatrixXd& G) c
   return scale_ * 0.5 * (c + c.transpose());
 }
 
+std::vector<Matrix6d> PoseFunctionalCovariance::blocks(
+    const std::vector<std::pair<std::size_t, std::size_t>>& pairs) const {
+  std::vector<Matrix6d> out(pairs.size());
+  // By column image j: its 6 columns of Q once, then every pair (i, j) reads its rows.
+  std::vector<std::size_t> order(pairs.size());
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    if (pairs[k].first >= n_images_ || pairs[k].second >= n_images_) {
+      throw std::invalid_argument("bundle: pose covariance block of an image out of range");
+    }
+    order[k] = k;
+  }
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return pairs[a].second < pairs[b].second; });
+  const auto n_rows = static_cast<Eigen::Index>(6 * system_->blocks());
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n_rows);
+  Eigen::MatrixXd columns(static_cast<Eigen::Index>(6 * n_images_), 6);
+  std::size_t current = static_cast<std::size_t>(-1);
+  for (const std::size_t k : order) {
+    const std::size_t j = pairs[k].second;
+    if (j != current) {
+      for (int d = 0; d < 6; ++d) {
+        rhs.setZero();
+        rhs[static_cast<Eigen::Index>(6 * j) + d] = 1.0;
+        columns.col(d) = system_->solve(rhs).head(columns.rows());
+      }
+      current = j;
+    }
+    out[k] = scale_ * columns.middleRows<6>(static_cast<Eigen::Index>(6 * pairs[k].first));
+  }
+  return out;
+}
+
 Solution solve(const Problem& problem, const Options& options) {
   Solution sol;
   const std::size_t n_images = problem.image_count();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -131,14 +132,18 @@ MonteCarloNoiseRecovery noise_recovery(const std::vector<NoiseModelEstimate>& es
     const auto k = static_cast<std::size_t>(c);
     r.truth_sigma[k] = truth.sigma[k];
     double sum = 0.0, sum2 = 0.0, sum_sd = 0.0;
+    int with_sd = 0;
     for (const NoiseModelEstimate& e : estimates) {
       const NoiseGroupEstimate& g = group(e, c / 3);
       const double s = g.sigma[static_cast<std::size_t>(c % 3)];
-      sum += s, sum2 += s * s, sum_sd += g.sigma_sd[static_cast<std::size_t>(c % 3)];
+      sum += s, sum2 += s * s;
+      const double sd = g.sigma_sd[static_cast<std::size_t>(c % 3)];
+      if (std::isfinite(sd)) sum_sd += sd, ++with_sd;
     }
     r.mean_sigma[k] = sum / n;
     r.spread_sigma[k] = n > 1 ? std::sqrt(std::max(sum2 - sum * sum / n, 0.0) / (n - 1)) : 0.0;
-    r.mean_sigma_sd[k] = sum_sd / n;
+    // Over the runs where it is determined (NaN where a sigma sat at ~0).
+    r.mean_sigma_sd[k] = with_sd > 0 ? sum_sd / with_sd : std::numeric_limits<double>::quiet_NaN();
   }
   for (int g = 0; g < 2; ++g) {
     const auto k = static_cast<std::size_t>(g);

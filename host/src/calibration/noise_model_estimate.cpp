@@ -26,12 +26,17 @@ using Matrix6 = Eigen::Matrix<double, 6, 6>;
 using Block = Eigen::Matrix<double, 6, 7>;  // [y X] of one image
 using Params = std::vector<double>;          // log sigma of the six components
 
-// The data in time order: node k is linked to k - 1 when `linked[k]`.
+// The data in time order: node k is linked to k - 1 when `linked[k]`. The AT's errors a_k are
+// modelled as a vector Gauss-Markov chain in time, a_k = Phi_k a_(k-1) + w_k, which reproduces
+// each image's 6x6 covariance and the cross-covariance of consecutive images exactly; its inverse
+// covariance is block-tridiagonal: D_diag (k, k) and D_off (k, k-1).
 struct NoiseData {
   std::vector<double> time_s;
   std::vector<bool> linked;
-  std::vector<Block> yX;        // y_k and X_k
-  std::vector<Matrix6> D_inv;   // the AT's covariance of y_k, inverted
+  std::vector<Block> yX;       // y_k and X_k
+  std::vector<Matrix6> D_diag;
+  std::vector<Matrix6> D_off;  // zero where the AT's consecutive errors are taken as independent
+  std::vector<Eigen::Matrix<double, 6, 1>> at_variance;  // diagonal of each image's 6x6
 };
 
 // REML log likelihood (constants dropped) of sigma (6, > 0) and the groups' T (s, >= 0).
@@ -45,6 +50,17 @@ class Likelihood {
     Z_.resize(n);
     rho_.resize(n);
     sc2_.resize(n);
+    // P = D^-1 [y X] and [y X]^T D^-1 [y X] do not depend on the parameters.
+    P_.resize(n);
+    G0_.setZero();
+    for (std::size_t k = 0; k < n; ++k) {
+      P_[k] = d_.D_diag[k] * d_.yX[k];
+      if (k > 0) P_[k] += d_.D_off[k] * d_.yX[k - 1];
+      if (k + 1 < n) P_[k] += d_.D_off[k + 1].transpose() * d_.yX[k + 1];
+      G0_ += d_.yX[k].transpose() * P_[k];
+    }
+    off_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) off_[k] = k > 0 && !d_.D_off[k].isZero(0.0);
   }
 
   double operator()(const std::array<double, 6>& sigma, const std::array<double, 2>& T_s) {
@@ -74,13 +90,14 @@ class Likelihood {
     // M = S^-1 + D^-1, block-tridiagonal: factored block by block (Cholesky).
     double log_det_M = 0.0;
     for (std::size_t k = 0; k < n; ++k) {
-      Matrix6 A = d_.D_inv[k];
+      Matrix6 A = d_.D_diag[k];
       Vector6 diag = sc2_[k];
       if (k + 1 < n) diag += rho_[k + 1].cwiseProduct(rho_[k + 1]).cwiseProduct(sc2_[k + 1]);
       A.diagonal() += diag.cwiseProduct(inv_var);
-      if (k > 0 && rho_[k].any()) {
-        // C_k = B_k L_(k-1)^-T, B_k = -diag(rho_k sc_k^2 / sigma^2).
-        const Matrix6 B = (-rho_[k].cwiseProduct(sc2_[k]).cwiseProduct(inv_var)).asDiagonal();
+      if (k > 0 && (off_[k] || rho_[k].any())) {
+        // C_k = B_k L_(k-1)^-T, B_k = D_off_k - diag(rho_k sc_k^2 / sigma^2).
+        Matrix6 B = d_.D_off[k];
+        B.diagonal() -= rho_[k].cwiseProduct(sc2_[k]).cwiseProduct(inv_var);
         C_[k] = L_[k - 1].triangularView<Eigen::Lower>().solve(B.transpose()).transpose();
         A -= C_[k] * C_[k].transpose();
       } else {
@@ -91,9 +108,9 @@ class Likelihood {
       L_[k] = llt.matrixL();
       for (int c = 0; c < 6; ++c) log_det_M += 2.0 * std::log(L_[k](c, c));
     }
-    // V^-1 [y X] = D^-1 R - D^-1 M^-1 D^-1 R, R = [y X].
+    // [y X]^T V^-1 [y X] = R^T D^-1 R - P^T M^-1 P, P = D^-1 R.
     for (std::size_t k = 0; k < n; ++k) {
-      Block r = d_.D_inv[k] * d_.yX[k];
+      Block r = P_[k];
       if (k > 0) r -= C_[k] * W_[k - 1];
       W_[k] = L_[k].triangularView<Eigen::Lower>().solve(r);
     }
@@ -102,10 +119,8 @@ class Likelihood {
       if (k + 1 < n) w -= C_[k + 1].transpose() * Z_[k + 1];
       Z_[k] = L_[k].transpose().triangularView<Eigen::Upper>().solve(w);
     }
-    Eigen::Matrix<double, 7, 7> G = Eigen::Matrix<double, 7, 7>::Zero();
-    for (std::size_t k = 0; k < n; ++k) {
-      G += d_.yX[k].transpose() * (d_.D_inv[k] * (d_.yX[k] - Z_[k]));
-    }
+    Eigen::Matrix<double, 7, 7> G = G0_;
+    for (std::size_t k = 0; k < n; ++k) G -= P_[k].transpose() * Z_[k];
     const Matrix6 Q = 0.5 * (G.bottomRightCorner<6, 6>() + G.bottomRightCorner<6, 6>().transpose());
     const Vector6 q = G.block<6, 1>(1, 0);
     Eigen::LLT<Matrix6> qf(Q);
@@ -123,8 +138,10 @@ class Likelihood {
   using Vector6 = Eigen::Matrix<double, 6, 1>;
   const NoiseData& d_;
   std::vector<Matrix6> L_, C_;
-  std::vector<Block> W_, Z_;
+  std::vector<Block> W_, Z_, P_;
   std::vector<Vector6> rho_, sc2_;
+  std::vector<bool> off_;
+  Eigen::Matrix<double, 7, 7> G0_;
 };
 
 // Nelder-Mead maximisation of f over x, from x0 with initial steps `step`.
@@ -212,7 +229,7 @@ class Fit {
       for (std::size_t k = 0; k < n; ++k) {
         const double r = data.yX[k](c, 0) - data.yX[k].row(c).tail<6>().dot(fixed);
         ss += r * r;
-        at += data.D_inv[k].inverse()(c, c);
+        at += data.at_variance[k][c];
       }
       const double var = ss / static_cast<double>(n - 6);
       const double nav = std::max(var - at / static_cast<double>(n), 0.1 * var);
@@ -227,7 +244,7 @@ class Fit {
     const double span = std::max(data.time_s.back() - data.time_s.front(), median_dt);
     chained_ = !spacing.empty();
     T_lo_ = 0.25 * median_dt;
-    T_hi_ = 100.0 * span;
+    T_hi_ = 3.0 * span;
   }
 
   // The best sigmas at T (warm-started from the last ones).
@@ -404,19 +421,33 @@ class Fit {
         H(j, i) = H(i, j);
       }
     }
-    const Eigen::MatrixXd info = -H;
+    // A sigma that REML put at ~0 (the AT's error of that component dwarfs the navigation's)
+    // has a flat likelihood in log sigma: it is left out of the inversion and its standard
+    // deviation is not determined (NaN).
+    std::vector<int> kept;
+    for (int i = 0; i < m; ++i) {
+      if (-H(i, i) > 1e-6) kept.push_back(i);
+    }
+    const int mk = static_cast<int>(kept.size());
+    Eigen::MatrixXd info(mk, mk);
+    for (int a = 0; a < mk; ++a) {
+      for (int b = 0; b < mk; ++b) info(a, b) = -H(kept[a], kept[b]);
+    }
+    Eigen::VectorXd var = Eigen::VectorXd::Constant(m, std::numeric_limits<double>::quiet_NaN());
     Eigen::LDLT<Eigen::MatrixXd> fi(info);
-    if (fi.info() != Eigen::Success || !fi.isPositive()) return;
-    const Eigen::MatrixXd cov = fi.solve(Eigen::MatrixXd::Identity(m, m));
+    if (mk > 0 && fi.info() == Eigen::Success && fi.isPositive()) {
+      const Eigen::MatrixXd cov = fi.solve(Eigen::MatrixXd::Identity(mk, mk));
+      for (int a = 0; a < mk; ++a) var[kept[a]] = std::max(cov(a, a), 0.0);
+    }
     for (int c = 0; c < 6; ++c) {
       NoiseGroupEstimate& ge = c < 3 ? e->position : e->attitude;
       const auto k = static_cast<std::size_t>(c % 3);
-      ge.sigma_sd[k] = ge.sigma[k] * std::sqrt(std::max(cov(c, c), 0.0));
+      ge.sigma_sd[k] = ge.sigma[k] * std::sqrt(var[c]);
     }
     for (std::size_t j = 0; j < t_index.size(); ++j) {
       NoiseGroupEstimate& ge = t_index[j] == 0 ? e->position : e->attitude;
       const int i = 6 + static_cast<int>(j);
-      ge.correlation_time_sd_s = ge.correlation_time_s * std::sqrt(std::max(cov(i, i), 0.0));
+      ge.correlation_time_sd_s = ge.correlation_time_s * std::sqrt(var[i]);
     }
   }
 
@@ -444,12 +475,18 @@ Matrix3d rate_matrix(const core::RollPitchHeading& rph) {
 
 NavigationErrorModel NoiseModelEstimate::model(const NavigationErrorModel& base) const {
   NavigationErrorModel m = base;
-  // Not below a quarter of the base model's: where the AT's own error of a component is several
-  // times the navigation's (horizontal camera positions: ~30 cm against 6 cm on pavia), REML can
-  // put its sigma at ~0, and a method given that would trust the navigation blindly there.
+  // Each sigma one standard deviation up: a sigma estimated low makes the method trust the
+  // navigation too much, and the plug-in carries no uncertainty of its own (measured on pavia:
+  // the horizontal sigmas, whose AT share is ~30 cm against 6 cm of GNSS error, scatter by
+  // 2-4 cm). Where the likelihood is flat (a sigma at ~0: the data cannot tell the navigation's
+  // error from the AT's) the base model's sigma stays; never below a quarter of it.
+  const auto used = [&](double sigma, double sd, double base_sigma) {
+    const double up = std::isfinite(sd) ? sigma + sd : std::max(sigma, base_sigma);
+    return std::max(up, kSigmaFloorFraction * base_sigma);
+  };
   for (std::size_t c = 0; c < 3; ++c) {
-    m.sigma[c] = std::max(position.sigma[c], kSigmaFloorFraction * base.sigma[c]);
-    m.sigma[3 + c] = std::max(attitude.sigma[c], kSigmaFloorFraction * base.sigma[3 + c]);
+    m.sigma[c] = used(position.sigma[c], position.sigma_sd[c], base.sigma[c]);
+    m.sigma[3 + c] = used(attitude.sigma[c], attitude.sigma_sd[c], base.sigma[3 + c]);
   }
   m.row_sigmas = false;
   m.correlation_time_s = position.correlation_time_s;
@@ -478,6 +515,8 @@ NoiseModelEstimate estimate_noise_model(const hp::Project& project, const AtResu
   NoiseData data;
   NoiseModelEstimate out;
   out.images = n;
+  std::vector<Matrix6> T_of, Q_kk;  // per node: the map to y's coordinates, the AT's 6x6 there
+  std::vector<const std::string*> ids;
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t i = order[k];
     const std::size_t pi = at.at.project_image[i];
@@ -499,14 +538,55 @@ NoiseModelEstimate estimate_noise_model(const hp::Project& project, const AtResu
     data.yX.push_back(yX);
     Matrix6 T = Matrix6::Identity();
     T.bottomRightCorner<3, 3>() = M_inv;
+    T_of.push_back(T);
     Matrix6 D = T * s.cov_pose[i] * T.transpose();
-    D = 0.5 * (D + D.transpose()).eval();
-    Eigen::LLT<Matrix6> llt(D);
+    Q_kk.push_back(0.5 * (D + D.transpose()));
+    ids.push_back(&im.id);
+  }
+  // The AT's cross-covariance of consecutive images (6 solves per image with the AT's kept
+  // factor); without the factor, or with use_at_cross_covariance off, independent images.
+  std::vector<Matrix6> Q_k_prev(n, Matrix6::Zero());
+  if (options.use_at_cross_covariance && s.pose_functional_covariance) {
+    std::vector<std::pair<std::size_t, std::size_t>> pairs;
+    for (std::size_t k = 1; k < n; ++k) {
+      if (data.linked[k]) pairs.emplace_back(order[k], order[k - 1]);
+    }
+    const std::vector<Matrix6> blocks = s.pose_functional_covariance->blocks(pairs);
+    std::size_t b = 0;
+    for (std::size_t k = 1; k < n; ++k) {
+      if (data.linked[k]) Q_k_prev[k] = T_of[k] * blocks[b++] * T_of[k - 1].transpose();
+    }
+    out.at_cross_covariance = true;
+  }
+  // The chain a_k = Phi_k a_(k-1) + w_k: Phi_k = Q(k, k-1) Q(k-1, k-1)^-1, Var(w_k) = W_k =
+  // Q(k, k) - Phi_k Q(k-1, k-1) Phi_k^T; D^-1 = L^T W^-1 L, L = I - Phi below the diagonal.
+  std::vector<Matrix6> Phi(n, Matrix6::Zero()), W_inv(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    Matrix6 W = Q_kk[k];
+    if (k > 0 && !Q_k_prev[k].isZero(0.0)) {
+      const Matrix6 phi = Q_kk[k - 1].llt().solve(Q_k_prev[k].transpose()).transpose();
+      const Matrix6 w = Q_kk[k] - phi * Q_kk[k - 1] * phi.transpose();
+      Eigen::LLT<Matrix6> wf(0.5 * (w + w.transpose()));
+      if (wf.info() == Eigen::Success) {
+        Phi[k] = phi;
+        W = 0.5 * (w + w.transpose());
+      }
+    }
+    Eigen::LLT<Matrix6> llt(W);
     if (llt.info() != Eigen::Success) {
-      throw CalibrationError("noise model estimate: the EO covariance of image '" + im.id +
+      throw CalibrationError("noise model estimate: the EO covariance of image '" + *ids[k] +
                              "' is not positive definite");
     }
-    data.D_inv.push_back(llt.solve(Matrix6::Identity()));
+    W_inv[k] = llt.solve(Matrix6::Identity());
+    data.at_variance.push_back(Q_kk[k].diagonal());
+  }
+  data.D_diag.resize(n);
+  data.D_off.assign(n, Matrix6::Zero());
+  for (std::size_t k = 0; k < n; ++k) {
+    data.D_diag[k] = W_inv[k];
+    if (k + 1 < n) data.D_diag[k] += Phi[k + 1].transpose() * W_inv[k + 1] * Phi[k + 1];
+    data.D_diag[k] = 0.5 * (data.D_diag[k] + data.D_diag[k].transpose()).eval();
+    if (k > 0) data.D_off[k] = -W_inv[k] * Phi[k];
   }
   Fit fit(data);
   const NoiseModelEstimate e = fit.run();
@@ -523,6 +603,7 @@ std::string describe(const NoiseModelEstimate& e) {
   };
   const auto group = [&](const char* name, const NoiseGroupEstimate& g, bool angle) {
     const auto v = [&](double x) {
+      if (std::isnan(x)) return std::string("?");
       return angle ? format_fixed(core::rad_to_mgon(x), 2) : format_fixed(x * 100.0, 2);
     };
     std::string s = std::string(name) + ": sigma " + v(g.sigma[0]) + " " + v(g.sigma[1]) + " " +

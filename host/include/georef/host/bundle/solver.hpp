@@ -13,6 +13,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "georef/host/bundle/diagnostics.hpp"
@@ -82,6 +83,11 @@ class PoseFunctionalCovariance {
   /// G^T Q_xx G (K x K), scaled by sigma0^2 like cov_pose. Throws std::invalid_argument when G
   /// does not have 6 N rows.
   [[nodiscard]] Eigen::MatrixXd operator()(const Eigen::MatrixXd& G) const;
+  /// The 6x6 blocks Q(i, j) of the poses' joint covariance (pose.hpp's increment order, scaled
+  /// like cov_pose) for the image pairs (i, j), both < N: 6 solves per distinct j. Throws
+  /// std::invalid_argument for an image index out of range.
+  [[nodiscard]] std::vector<Matrix6d> blocks(
+      const std::vector<std::pair<std::size_t, std::size_t>>& pairs) const;
 
  private:
   std::shared_ptr<detail::ReducedCameraSystem> system_;  // solve() is not const: scratch

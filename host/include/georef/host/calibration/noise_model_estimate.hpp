@@ -1,9 +1,9 @@
 // The navigation error model estimated from the data (`--noise-model estimate`,
 // docs/calibration.md, "The model estimated from the data").
 //
-// Each group (position: east, north, up in L; attitude: roll, pitch, heading) is fitted on its
-// own, by restricted maximum likelihood (REML) on the per-image discrepancies between the AT and
-// the navigation:
+// Both groups (position: east, north, up in L; attitude: roll, pitch, heading) are fitted
+// together, by restricted maximum likelihood (REML) on the per-image discrepancies between the
+// AT and the navigation:
 //   y_i = X_i b + e_i + a_i,
 // with, per image i of the AT (time order),
 //   position: y_i = p_c_L(AT) - p_imu_L(nav) (m), X_i = R_L_b(nav): b is the lever arm;
@@ -13,18 +13,20 @@
 //   e_i the navigation error (navigation_errors.hpp's eps, the group's three components): each
 //       component a first-order Gauss-Markov process in time, sigma_c and a common T,
 //       rho(dt) = exp(-|dt| / T) along the chains of navigation_chains (max_gap_s);
-//   a_i the AT's error of that image: N(0, D_i), D_i the AT's 3x3 EO covariance block mapped
-//       like y_i (the AT's cross-image covariances are neglected: see the docs for what that
-//       costs).
+//   a_i the AT's error of that image, its 6x6 EO covariance mapped like y_i; neighbouring images
+//       share tie points and their AT errors correlate, so a_i is modelled as a vector
+//       Gauss-Markov chain in time, a_k = Phi_k a_(k-1) + w_k, that reproduces each image's 6x6
+//       and the AT's own cross-covariance of consecutive images (from its kept factor).
 // The fixed effects b are the mount: REML integrates them out, so that sigma is not biased low by
-// the 3 parameters fitted from the same data. The covariance V = S(sigma, T) + D, with S^-1
-// block-tridiagonal in time (the whitening of navigation_errors.hpp) and D block-diagonal, is
-// never formed: V^-1 = D^-1 - D^-1 M^-1 D^-1 and det V = det S det D det M with
-// M = S^-1 + D^-1 block-tridiagonal (3x3 blocks), so one evaluation of the likelihood costs O(n).
+// the 6 parameters fitted from the same data. The covariance V = S(sigma, T) + D, with S^-1
+// block-tridiagonal in time (the whitening of navigation_errors.hpp) and D^-1 block-tridiagonal
+// too (the chain's), is never formed: V^-1 = D^-1 - D^-1 M^-1 D^-1 and det V = det S det D det M
+// with M = S^-1 + D^-1 block-tridiagonal (6x6 blocks), so one evaluation of the likelihood costs
+// O(n).
 //
-// The fit: the REML profile over T (sigmas maximised by Nelder-Mead in log sigma) on a grid of
-// T = 0 and 24 values log-spaced from a quarter of the median image spacing to 100 times the
-// block's span, refined by golden section; the uncertainty of the sigmas from the observed
+// The fit: the REML profile over each group's T in turn (the six sigmas maximised by Nelder-Mead
+// in log sigma) on a grid of T = 0 and 9 values log-spaced from a quarter of the median image
+// spacing to 3 times the block's span, refined by golden section; the uncertainty of the sigmas from the observed
 // information (numerical Hessian in log sigma, log T), the interval of T where twice the log
 // likelihood is within 3.84 of its maximum (95 %, profile likelihood), and the p-value of the
 // likelihood-ratio test of white errors (T = 0 is on the boundary: half a chi2(1)).
@@ -45,7 +47,9 @@ namespace georef::host::calibration {
 /// One group's estimate.
 struct NoiseGroupEstimate {
   std::array<double, 3> sigma{};     ///< m (position) or rad (attitude), > 0
-  std::array<double, 3> sigma_sd{};  ///< standard deviation of each sigma's estimate (same unit)
+  /// Standard deviation of each sigma's estimate (same unit); NaN where the likelihood is flat
+  /// (a sigma at ~0: the AT's own error of that component dwarfs the navigation's).
+  std::array<double, 3> sigma_sd{};
   double correlation_time_s = 0.0;   ///< T (s); 0: white
   double correlation_time_sd_s = 0.0;  ///< from the observed information; 0 when T = 0
   /// 95 % profile-likelihood interval of T (s); high is infinity when the likelihood stays
@@ -63,8 +67,10 @@ struct NoiseModelEstimate {
   NoiseGroupEstimate attitude;  ///< roll, pitch, heading (rad)
   std::size_t images = 0;
   std::size_t chains = 0;
-  /// The model to run the methods with: `base` with these sigmas (row sigmas off: the estimate
-  /// replaces them), each at least kSigmaFloorFraction of base's, and the two correlation times.
+  bool at_cross_covariance = false;  ///< the AT's consecutive-image covariances were used
+  /// The model to run the methods with: `base` with these sigmas each one standard deviation up
+  /// (base's where it is not determined; at least kSigmaFloorFraction of base's; row sigmas off:
+  /// the estimate replaces them) and the two correlation times.
   [[nodiscard]] NavigationErrorModel model(const NavigationErrorModel& base) const;
   static constexpr double kSigmaFloorFraction = 0.25;
 };
@@ -72,6 +78,9 @@ struct NoiseModelEstimate {
 struct NoiseModelEstimateOptions {
   /// Chains as in navigation_chains: images further apart than this (s, > 0) are independent.
   double max_gap_s = std::numeric_limits<double>::infinity();
+  /// Model the AT's errors as a chain in time with the AT's own covariance of consecutive images
+  /// (needs the AT's kept factor: 6 solves per image); false: independent images.
+  bool use_at_cross_covariance = true;
 };
 
 /// Fits both groups on the AT `at` of `project` with the two-step estimate `two_step` of the same
