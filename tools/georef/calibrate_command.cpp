@@ -21,6 +21,7 @@
 #include "georef/host/calibration/report.hpp"
 #include "georef/host/calibration/two_step.hpp"
 #include "georef/host/project/atomic_write.hpp"
+#include "georef/project_navigation.hpp"
 
 namespace georef::tools {
 namespace {
@@ -80,21 +81,14 @@ CalibrateOptions with_project_navigation(const CalibrateOptions& o,
           "correlation times (it fits them)");
     }
     if (has_model) {
-      warnings->push_back("--noise-model estimate: the sigmas and correlation times of "
-                          "project.json's navigation are replaced by the estimate");
+      warnings->push_back(
+          "--noise-model estimate: the sigmas and correlation times of "
+          "project.json's navigation are replaced by the estimate");
     }
     if (nav->max_gap_s && e.max_gap_s == 0.0) e.max_gap_s = *nav->max_gap_s;
     return e;
   }
-  const auto to_vector = [](const std::array<double, 3>& a) {
-    return std::vector<double>(a.begin(), a.end());
-  };
-  if (e.nav_position_sigma_m.empty() && nav->position_sigma_m) {
-    e.nav_position_sigma_m = to_vector(*nav->position_sigma_m);
-  }
-  if (e.nav_attitude_sigma_mgon.empty() && nav->attitude_sigma_mgon) {
-    e.nav_attitude_sigma_mgon = to_vector(*nav->attitude_sigma_mgon);
-  }
+  sigmas_from_project(*nav, e.nav_position_sigma_m, e.nav_attitude_sigma_mgon);
   if (!e.no_row_sigmas && nav->row_sigmas && !*nav->row_sigmas) e.no_row_sigmas = true;
   if (nav->max_gap_s && e.max_gap_s == 0.0) e.max_gap_s = *nav->max_gap_s;
   const double T_position = nav->position_correlation_s.value_or(0.0);
@@ -435,8 +429,10 @@ int run_calibrate(const CalibrateOptions& given) {
                            " images, forward intersection.");
     for (const std::string& w : model_warnings) report.warnings.push_back(w);
     if (run.noise_model) {
-      report.notes.push_back("Navigation error model estimated from the data (REML, "
-                             "docs/calibration.md): " + hc::describe(*run.noise_model) + ".");
+      report.notes.push_back(
+          "Navigation error model estimated from the data (REML, "
+          "docs/calibration.md): " +
+          hc::describe(*run.noise_model) + ".");
     }
     // Variance factors far from 1: the navigation model does not match the discrepancies.
     for (const std::string& w : hc::variance_factor_warnings(run)) {
@@ -457,8 +453,10 @@ int run_calibrate(const CalibrateOptions& given) {
       hp::write_file_atomically(tmp / "report.html", hc::format_report_html(report));
     });
     // Warnings go to stderr, also with -q (which silences progress only).
-    for (const std::string& w : run.warnings) std::fprintf(stderr, "%s: warning: %s\n", me, w.c_str());
-    for (const std::string& w : ev.warnings) std::fprintf(stderr, "%s: warning: %s\n", me, w.c_str());
+    for (const std::string& w : run.warnings)
+      std::fprintf(stderr, "%s: warning: %s\n", me, w.c_str());
+    for (const std::string& w : ev.warnings)
+      std::fprintf(stderr, "%s: warning: %s\n", me, w.c_str());
     if (run.noise_model) {
       std::printf("navigation model estimated: %s\n", hc::describe(*run.noise_model).c_str());
     }
@@ -524,7 +522,8 @@ void add_calibrate_command(CLI::App& app) {
                   "two-step (default 0, white); refused with one-step")
       ->capture_default_str();
   cmd->add_option("--attitude-correlation-s", o->attitude_correlation_s,
-                  "the attitude errors' own T (s; IMU attitude drifts slower than GNSS positions, e.g. --correlation-s 100 "
+                  "the attitude errors' own T (s; IMU attitude drifts slower than GNSS positions, "
+                  "e.g. --correlation-s 100 "
                   "--attitude-correlation-s 300); default: --correlation-s");
   cmd->add_option("--noise-model", o->noise_model,
                   "given (nav.csv's sigmas, the --nav-* options, --correlation-s) or estimate: "

@@ -16,6 +16,7 @@
 #include "georef/host/calibration/monte_carlo.hpp"
 #include "georef/host/project/atomic_write.hpp"
 #include "georef/host/project/project.hpp"
+#include "georef/project_navigation.hpp"
 
 namespace georef::tools {
 namespace {
@@ -60,15 +61,7 @@ MonteCarloCommandOptions with_project_navigation(const MonteCarloCommandOptions&
     e.truth_correlation_s = T_position;
     if (e.truth_attitude_correlation_s < 0.0) e.truth_attitude_correlation_s = T_attitude;
   }
-  const auto to_vector = [](const std::array<double, 3>& a) {
-    return std::vector<double>(a.begin(), a.end());
-  };
-  if (e.nav_position_sigma_m.empty() && nav->position_sigma_m) {
-    e.nav_position_sigma_m = to_vector(*nav->position_sigma_m);
-  }
-  if (e.nav_attitude_sigma_mgon.empty() && nav->attitude_sigma_mgon) {
-    e.nav_attitude_sigma_mgon = to_vector(*nav->attitude_sigma_mgon);
-  }
+  sigmas_from_project(*nav, e.nav_position_sigma_m, e.nav_attitude_sigma_mgon);
   const bool corr = e.method == "one-step-corr" || e.method == "two-step-corr" ||
                     e.method == "two-step" || e.method == "two-step-full";
   if (corr && e.noise_model == "given" && e.correlation_s == 0.0 &&
@@ -136,7 +129,8 @@ hc::MonteCarloOptions options_of(const MonteCarloCommandOptions& o) {
       throw UsageError("--attitude-correlation-s: expected T > 0 (seconds)");
     }
     m.method_options.attitude_correlation_time_s = o.attitude_correlation_s;
-    if (two_step) m.method_options.navigation.attitude_correlation_time_s = o.attitude_correlation_s;
+    if (two_step)
+      m.method_options.navigation.attitude_correlation_time_s = o.attitude_correlation_s;
   }
   m.runs = o.runs;
   m.seed = o.seed;
@@ -243,10 +237,10 @@ int run_montecarlo(const MonteCarloCommandOptions& given) {
     std::string worst_name;
     for (const hc::MonteCarloParameter& p : r.parameters) {
       const bool angle = p.unit == "mgon";
-      std::printf("%-16s %10.*f %-3s %8.*f %-3s %8.*f %-3s %7.2f %13.1f %% %6.2f\n",
-                  p.name.c_str(), angle ? 6 : 4, p.truth, angle ? "deg" : "m", angle ? 3 : 4,
-                  p.rms_error, p.unit.c_str(), angle ? 3 : 4, p.mean_sigma, p.unit.c_str(),
-                  p.ratio, 100.0 * p.beyond_3_sigma, p.rms_z);
+      std::printf("%-16s %10.*f %-3s %8.*f %-3s %8.*f %-3s %7.2f %13.1f %% %6.2f\n", p.name.c_str(),
+                  angle ? 6 : 4, p.truth, angle ? "deg" : "m", angle ? 3 : 4, p.rms_error,
+                  p.unit.c_str(), angle ? 3 : 4, p.mean_sigma, p.unit.c_str(), p.ratio,
+                  100.0 * p.beyond_3_sigma, p.rms_z);
       const double off = std::max(p.ratio, p.ratio > 0.0 ? 1.0 / p.ratio : 0.0);
       if (off > worst) {
         worst = off;

@@ -226,7 +226,6 @@ MonteCarloResult monte_carlo(const hp::Project& project, const MonteCarloOptions
         }
       }
     } catch (const CalibrationError& e) {
-
       ++out.failed;
     }
     if (on_run) on_run(run, options.runs);

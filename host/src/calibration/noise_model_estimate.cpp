@@ -24,7 +24,7 @@ using Eigen::Matrix3d;
 using Eigen::Vector3d;
 using Matrix6 = Eigen::Matrix<double, 6, 6>;
 using Block = Eigen::Matrix<double, 6, 7>;  // [y X] of one image
-using Params = std::vector<double>;          // log sigma of the six components
+using Params = std::vector<double>;         // log sigma of the six components
 
 // The data in time order: node k is linked to k - 1 when `linked[k]`. The AT's errors a_k are
 // modelled as a vector Gauss-Markov chain in time, a_k = Phi_k a_(k-1) + w_k, which reproduces
@@ -33,7 +33,7 @@ using Params = std::vector<double>;          // log sigma of the six components
 struct NoiseData {
   std::vector<double> time_s;
   std::vector<bool> linked;
-  std::vector<Block> yX;       // y_k and X_k
+  std::vector<Block> yX;  // y_k and X_k
   std::vector<Matrix6> D_diag;
   std::vector<Matrix6> D_off;  // zero where the AT's consecutive errors are taken as independent
   std::vector<Eigen::Matrix<double, 6, 1>> at_variance;  // diagonal of each image's 6x6
@@ -160,7 +160,8 @@ Params maximise(const std::function<double(const Params&)>& f, const Params& x0,
   std::vector<std::size_t> order(d + 1);
   for (int iteration = 0; iteration < 400 * static_cast<int>(d); ++iteration) {
     std::iota(order.begin(), order.end(), std::size_t{0});
-    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return v[a] > v[b]; });
+    std::sort(order.begin(), order.end(),
+              [&](std::size_t a, std::size_t b) { return v[a] > v[b]; });
     const std::size_t best = order[0], worst = order[d];
     double size = 0.0;
     for (std::size_t i = 0; i <= d; ++i) {
@@ -250,8 +251,8 @@ class Fit {
   // The best sigmas at T (warm-started from the last ones).
   double profile(const std::array<double, 2>& T_s, Params* log_sigma = nullptr) {
     double value = 0.0;
-    const Params x = maximise(
-        [&](const Params& ls) { return likelihood_(sigma_of(ls), T_s); }, warm_, 0.15, &value);
+    const Params x = maximise([&](const Params& ls) { return likelihood_(sigma_of(ls), T_s); },
+                              warm_, 0.15, &value);
     warm_ = x;
     if (log_sigma != nullptr) *log_sigma = x;
     return value;

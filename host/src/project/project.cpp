@@ -470,10 +470,9 @@ std::optional<NavigationSettings> read_project_navigation(const fs::path& path) 
     throw ProjectError(path.string() + ": 'navigation." + key + "': expected " + expected);
   };
   if (!n.is_object()) fail("", "an object");
-  static const char* const kKeys[] = {"position_sigma_m",       "attitude_sigma_mgon",
-                                      "row_sigmas",             "position_correlation_s",
-                                      "attitude_correlation_s", "max_gap_s",
-                                      "noise_model"};
+  static const char* const kKeys[] = {
+      "position_sigma_m",       "attitude_sigma_mgon", "row_sigmas", "position_correlation_s",
+      "attitude_correlation_s", "max_gap_s",           "noise_model"};
   for (const auto& [key, value] : n.items()) {
     if (std::find(std::begin(kKeys), std::end(kKeys), key) == std::end(kKeys)) {
       throw ProjectError(path.string() + ": 'navigation." + key +
@@ -483,7 +482,8 @@ std::optional<NavigationSettings> read_project_navigation(const fs::path& path) 
     }
   }
   NavigationSettings s;
-  const auto triple = [&](const char* key, const char* unit) -> std::optional<std::array<double, 3>> {
+  const auto triple = [&](const char* key,
+                          const char* unit) -> std::optional<std::array<double, 3>> {
     if (!n.contains(key)) return std::nullopt;
     const nlohmann::json& a = n[key];
     const std::string expected = std::string("an array of 3 numbers > 0 (") + unit + ")";

@@ -246,8 +246,8 @@ Calibration parse_calibration_json(const std::string& text, const std::string& n
       m.attitude_correlation_time_s = a.get<double>();
     }
     if (n.contains("source")) {
-      if (!n["source"].is_string() ||
-          (n["source"].get<std::string>() != "given" && n["source"].get<std::string>() != "estimated")) {
+      if (!n["source"].is_string() || (n["source"].get<std::string>() != "given" &&
+                                       n["source"].get<std::string>() != "estimated")) {
         fail(name, "navigation_model.source", "\"given\" or \"estimated\"");
       }
       m.source = n["source"].get<std::string>();

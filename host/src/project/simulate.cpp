@@ -530,7 +530,8 @@ Simulation simulate(const SimulationConfig& config) {
                                     ? config.nav_attitude_correlation_s
                                     : config.nav_correlation_s;
       for (std::size_t c = 0; c < 6; ++c) {
-        const double rho = i == 0 ? 0.0 : std::exp(-dt / (c < 3 ? config.nav_correlation_s : T_attitude));
+        const double rho =
+            i == 0 ? 0.0 : std::exp(-dt / (c < 3 ? config.nav_correlation_s : T_attitude));
         const double q = std::sqrt(1.0 - rho * rho);
         e[c] = rho * e[c] + q * sigma[c] * rng.normal();
       }
@@ -786,9 +787,10 @@ void write_truth_json(const fs::path& path, const Simulation& sim) {
   line("    \"nav_position_sigma_m\": " + num3(c.nav_position_sigma_m) + ",\n");
   line("    \"nav_attitude_sigma_mgon\": " + num3(c.nav_attitude_sigma_mgon) + ",\n");
   line("    \"nav_correlation_s\": " + num(c.nav_correlation_s) + ",\n");
-  line("    \"nav_attitude_correlation_s\": " +
-       num(c.nav_attitude_correlation_s > 0.0 ? c.nav_attitude_correlation_s : c.nav_correlation_s) +
-       ",\n");
+  line(
+      "    \"nav_attitude_correlation_s\": " +
+      num(c.nav_attitude_correlation_s > 0.0 ? c.nav_attitude_correlation_s : c.nav_correlation_s) +
+      ",\n");
   line("    \"gnss_bias_m\": " + num3(c.gnss_bias_m) + ",\n");
   line("    \"sync_offset_ms\": " + num(c.sync_offset_ms) + ",\n");
   line("    \"blunder_fraction\": " + num(c.blunder_fraction) + ",\n");

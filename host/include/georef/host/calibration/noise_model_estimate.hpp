@@ -26,10 +26,10 @@
 //
 // The fit: the REML profile over each group's T in turn (the six sigmas maximised by Nelder-Mead
 // in log sigma) on a grid of T = 0 and 9 values log-spaced from a quarter of the median image
-// spacing to 3 times the block's span, refined by golden section; the uncertainty of the sigmas from the observed
-// information (numerical Hessian in log sigma, log T), the interval of T where twice the log
-// likelihood is within 3.84 of its maximum (95 %, profile likelihood), and the p-value of the
-// likelihood-ratio test of white errors (T = 0 is on the boundary: half a chi2(1)).
+// spacing to 3 times the block's span, refined by golden section; the uncertainty of the sigmas
+// from the observed information (numerical Hessian in log sigma, log T), the interval of T where
+// twice the log likelihood is within 3.84 of its maximum (95 %, profile likelihood), and the
+// p-value of the likelihood-ratio test of white errors (T = 0 is on the boundary: half a chi2(1)).
 #pragma once
 
 #include <array>
@@ -46,11 +46,11 @@ namespace georef::host::calibration {
 
 /// One group's estimate.
 struct NoiseGroupEstimate {
-  std::array<double, 3> sigma{};     ///< m (position) or rad (attitude), > 0
+  std::array<double, 3> sigma{};  ///< m (position) or rad (attitude), > 0
   /// Standard deviation of each sigma's estimate (same unit); NaN where the likelihood is flat
   /// (a sigma at ~0: the AT's own error of that component dwarfs the navigation's).
   std::array<double, 3> sigma_sd{};
-  double correlation_time_s = 0.0;   ///< T (s); 0: white
+  double correlation_time_s = 0.0;     ///< T (s); 0: white
   double correlation_time_sd_s = 0.0;  ///< from the observed information; 0 when T = 0
   /// 95 % profile-likelihood interval of T (s); high is infinity when the likelihood stays
   /// within 3.84 up to the grid's end (the errors look constant over the block).

@@ -64,7 +64,7 @@ struct SimulationConfig {
   double image_sigma_um = 5.0;
   std::array<double, 3> nav_position_sigma_m{0.06, 0.06, 0.10};   ///< east, north, up
   std::array<double, 3> nav_attitude_sigma_mgon{8.0, 8.0, 10.0};  ///< roll, pitch, heading
-  double nav_correlation_s = 600.0;                  ///< T of the first-order Gauss-Markov errors
+  double nav_correlation_s = 600.0;  ///< T of the first-order Gauss-Markov errors
   /// The attitude errors' own T (s, > 0); 0: nav_correlation_s. GNSS positions and IMU attitude
   /// drift on different time scales (about 100 s and 300 s).
   double nav_attitude_correlation_s = 0.0;
