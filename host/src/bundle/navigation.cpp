@@ -15,14 +15,18 @@ Mount apply_increment(const Mount& mount, const Vector6d& delta) {
   return out;
 }
 
-// The inverse of the body rates' map delta = E [droll, dpitch, dheading],
+// The body rates' map delta = E [droll, dpitch, dheading],
 //   E = [1 0 -sin p; 0 cos r sin r cos p; 0 -sin r cos r cos p].
-Eigen::Matrix3d rph_rate_jacobian(const core::RollPitchHeading& rph) {
+Eigen::Matrix3d rph_rate_matrix(const core::RollPitchHeading& rph) {
   const double sr = std::sin(rph.roll_rad), cr = std::cos(rph.roll_rad);
   const double sp = std::sin(rph.pitch_rad), cp = std::cos(rph.pitch_rad);
   Eigen::Matrix3d E;
   E << 1.0, 0.0, -sp, 0.0, cr, sr * cp, 0.0, -sr, cr * cp;
-  return E.inverse();
+  return E;
+}
+
+Eigen::Matrix3d rph_rate_jacobian(const core::RollPitchHeading& rph) {
+  return rph_rate_matrix(rph).inverse();
 }
 
 NavigationError navigation_error(const NavigationFix& fix, const Pose& camera, const Mount& mount,

@@ -11,6 +11,7 @@
 
 #include "georef/core/rotation.hpp"
 #include "georef/core/units.hpp"
+#include "georef/host/bundle/navigation.hpp"
 #include "georef/host/bundle/pose.hpp"
 #include "georef/host/calibration/report.hpp"
 
@@ -463,15 +464,6 @@ class Fit {
   std::array<std::vector<double>, 2> grid_T_, grid_value_;
 };
 
-// The E matrix of the aerospace sequence (two_step.cpp): d(rph) to a body-frame rotation.
-Matrix3d rate_matrix(const core::RollPitchHeading& rph) {
-  const double sr = std::sin(rph.roll_rad), cr = std::cos(rph.roll_rad);
-  const double sp = std::sin(rph.pitch_rad), cp = std::cos(rph.pitch_rad);
-  Matrix3d E;
-  E << 1.0, 0.0, -sp, 0.0, cr, sr * cp, 0.0, -sr, cr * cp;
-  return E;
-}
-
 }  // namespace
 
 NavigationErrorModel NoiseModelEstimate::model(const NavigationErrorModel& base) const {
@@ -530,7 +522,7 @@ NoiseModelEstimate estimate_noise_model(const hp::Project& project, const AtResu
     data.time_s.push_back(im.time_s);
     data.linked.push_back(linked);
     const Matrix3d R_b_c_i = R_L_b.transpose() * s.poses[i].R_L_c;
-    const Matrix3d M_inv = (R_b_c_i.transpose() * rate_matrix(im.rph)).inverse();
+    const Matrix3d M_inv = bundle::rph_rate_jacobian(im.rph) * R_b_c_i;
     Block yX = Block::Zero();
     yX.block<3, 1>(0, 0) = s.poses[i].p_c_L - project.imu_L(pi);
     yX.block<3, 1>(3, 0) = M_inv * bundle::rotation_log(two_step.R_b_c.transpose() * R_b_c_i);

@@ -8,6 +8,7 @@
 
 #include "georef/core/rotation.hpp"
 #include "georef/core/units.hpp"
+#include "georef/host/bundle/navigation.hpp"
 
 namespace georef::host::calibration {
 
@@ -64,9 +65,7 @@ TwoStepResult two_step(const hp::Project& project, const AtResult& at,
     if (options.navigation_model) {
       nav_sigma = navigation_sigma(im, *options.navigation_model);
     } else if (im.sigmas) {
-      const hp::NavSigmas& ns = *im.sigmas;
-      nav_sigma = std::array<double, 6>{ns.east_m,   ns.north_m,   ns.down_m,
-                                        ns.roll_rad, ns.pitch_rad, ns.heading_rad};
+      nav_sigma = navigation_sigma(im, NavigationErrorModel{});  // the row's, row_sigmas on
     }
     every_image_has_nav_sigmas = every_image_has_nav_sigmas && nav_sigma.has_value();
     if (options.navigation_covariance && nav_sigma) {
@@ -78,10 +77,7 @@ TwoStepResult two_step(const hp::Project& project, const AtResult& at,
       P_ned_enu << 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0;
       // Attitude: R_n_b(rph + e) = R_n_b exp([E e]x), E the body-frame rate matrix of the
       // aerospace sequence; in R_b_c_i = R_b_n(nav) R_n_c this is R_b_c exp(-[R_c_b E e]x).
-      const double sr = std::sin(im.rph.roll_rad), cr = std::cos(im.rph.roll_rad);
-      const double sp = std::sin(im.rph.pitch_rad), cp = std::cos(im.rph.pitch_rad);
-      Eigen::Matrix3d E;
-      E << 1.0, 0.0, -sp, 0.0, cr, sr * cp, 0.0, -sr, cr * cp;
+      const Eigen::Matrix3d E = bundle::rph_rate_matrix(im.rph);
       Matrix6d F = Matrix6d::Zero();
       F.topLeftCorner<3, 3>() = -(R_b_L * R_L_n) * P_ned_enu;
       F.bottomRightCorner<3, 3>() = -d.R_b_c.transpose() * E;

@@ -45,8 +45,11 @@ struct NavigationError {
 NavigationError navigation_error(const NavigationFix& fix, const Pose& camera, const Mount& mount,
                                  bool jacobians = true);
 
-/// d(roll, pitch, heading) / d(delta) for R_n_b <- R_n_b exp([delta]x), delta in the body frame;
-/// also the map from body rates (rad/s) to roll/pitch/heading rates. Singular at |pitch| = 90 deg.
+/// E = d(delta) / d(roll, pitch, heading): R_n_b(rph + e) = R_n_b exp([E e]x), delta in the
+/// body frame (the aerospace sequence's body-rate matrix).
+Eigen::Matrix3d rph_rate_matrix(const core::RollPitchHeading& rph);
+/// Its inverse, d(roll, pitch, heading) / d(delta) for R_n_b <- R_n_b exp([delta]x); also the map
+/// from body rates (rad/s) to roll/pitch/heading rates. Singular at |pitch| = 90 deg.
 Eigen::Matrix3d rph_rate_jacobian(const core::RollPitchHeading& rph);
 
 /// The camera pose that the navigation and a mount give (eps = 0): core's chain in L.
