@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -38,18 +39,18 @@ GeoreferencerConfig config_for(const sim::FlightPlan& plan) {
 }
 
 // Independent truth of the camera at the true mid-exposure time: the chain written out from the
-// simulator's definition.
+// simulator's definition, with hand-multiplied rotations and GeographicLib's frames
+// (support/truth.hpp), none of core's.
 void expect_matches_truth(const EoRecord& eo, GpsTime true_mid, const sim::Flight& flight,
                           const GeoreferencerConfig& config, double& worst_position_m,
                           double& worst_attitude_rad) {
-  const sim::TruthState truth = flight.at(true_mid);
-  const Eigen::Matrix3d R_L_b = flight.frame().R_L_G() * test::truth_R_G_b(truth);
-  const Eigen::Vector3d p_c_L = truth.p_L + R_L_b * config.mount.lever_b;
-  const Eigen::Matrix3d R_L_c = R_L_b * R_from_opk(config.mount.boresight);
-  worst_position_m = std::max(worst_position_m, (eo.p_c_L - p_c_L).norm());
-  worst_attitude_rad = std::max(worst_attitude_rad, rotation_angle_between(eo.R_L_c, R_L_c));
-  // The camera's geodetic position is the same point as p_c_L.
-  EXPECT_LT((flight.frame().local_from_geodetic(eo.camera) - eo.p_c_L).norm(), 1e-6);
+  const test::TruthFrame truth_frame(flight);
+  const test::TruthFrame::Camera truth = truth_frame.camera(flight.at(true_mid), config.mount);
+  worst_position_m = std::max(worst_position_m, (eo.p_c_L - truth.p_c_L).norm());
+  worst_attitude_rad = std::max(worst_attitude_rad, rotation_angle_between(eo.R_L_c, truth.R_L_c));
+  // The camera's geodetic position is the same point as p_c_L (GeographicLib's LocalCartesian
+  // agrees with core's L to rounding, ~1e-9 m; 1e-6 m leaves room).
+  EXPECT_LT((truth_frame.local_from_geodetic(eo.camera) - eo.p_c_L).norm(), 1e-6);
 }
 
 TEST(Georeferencer, ReceiverMarksOnASurveyFlightMatchTheTruth) {
@@ -92,8 +93,14 @@ TEST(Georeferencer, ReceiverMarksOnASurveyFlightMatchTheTruth) {
   }
   std::printf("%zu exposures: max camera position error %.3g mm, attitude %.3g mgon\n",
               sink.records.size(), worst_p * 1e3, rad_to_mgon(worst_a));
+  // The requirement: 1 mm and 0.1 mgon.
   EXPECT_LT(worst_p, 1e-3);
   EXPECT_LT(rad_to_mgon(worst_a), 0.1);
+  // The implementation's own precision: the IMU point is interpolated to rounding (< 1e-8 m,
+  // tests/core/test_nav_history.cpp), and the slerp's attitude error (< 0.04 mgon = 6.3e-7 rad)
+  // moves the camera by that times the 0.33 m lever arm, 2e-7 m (measured max 1.4e-7 m). 2e-6 m
+  // leaves 10x margin and is 25x below a wrong velocity in the position cubic (0.05 mm).
+  EXPECT_LT(worst_p, 2e-6);
   EXPECT_EQ(georef.counters().events, pulses.size());
   EXPECT_EQ(georef.counters().emitted_no_pose, 0u);
 }
@@ -403,6 +410,51 @@ TEST_F(QueueTest, LateEventWhoseNavigationLeftTheRingIsEmittedFlagged) {
   ASSERT_EQ(sink_.records.size(), 1u);
   EXPECT_EQ(sink_.records[0].flags, eo_flag::kLate | eo_flag::kNoPose);
   EXPECT_EQ(georef_.counters().late, 1u);
+}
+
+// "late" means the samples that covered the exposure were overwritten (evicted from the ring);
+// an exposure before the first sample ever received is merely before the start: it has no pose
+// either, but nothing was lost and the operator must not be told that the navigation came too
+// late for it.
+TEST(GeoreferencerLate, EvictedIsLateBeforeTheFirstSampleIsNot) {
+  GeoreferencerConfig config;
+  config.origin_lat_rad = deg_to_rad(45.0);
+  config.origin_lon_rad = deg_to_rad(9.0);
+  CollectingSink sink;
+  // A fresh one (not a static shared with other tests): its history has never evicted anything.
+  const auto georef = std::make_unique<Georeferencer>();
+  ASSERT_TRUE(georef->configure(config, sink).ok());
+  const GpsTime first = kStart + 10 * kNsPerSecond;
+  auto nav_at = [&](GpsTime t) {
+    NavSample s;
+    s.t_gps = t;
+    s.position = Geodetic{config.origin_lat_rad, config.origin_lon_rad, 500.0};
+    s.status = NavStatus::kGood;
+    ASSERT_EQ(georef->push_nav(s), NavPushResult::kAccepted);
+  };
+  nav_at(first);
+  nav_at(first + k200Hz_ns);
+
+  // Before the start: 1 s before the first sample (beyond the 10 ms extrapolation).
+  EXPECT_EQ(georef->push_mark(first - kNsPerSecond), EventResult::kEmitted);
+  ASSERT_EQ(sink.records.size(), 1u);
+  EXPECT_EQ(sink.records[0].flags, eo_flag::kNoPose);
+  EXPECT_EQ(sink.records[0].outside_ns, kNsPerSecond);
+  EXPECT_EQ(georef->counters().late, 0u);
+
+  // Fill the ring past its capacity: the first 100 samples (500 ms) are overwritten.
+  for (std::size_t k = 2; k < NavHistory::kCapacity + 100; ++k) {
+    nav_at(first + static_cast<DurationNs>(k) * k200Hz_ns);
+  }
+  // Late: 10 samples after the first one, a time the history covered and has since lost.
+  EXPECT_EQ(georef->push_mark(first + 10 * k200Hz_ns), EventResult::kEmitted);
+  ASSERT_EQ(sink.records.size(), 2u);
+  EXPECT_EQ(sink.records[1].flags, eo_flag::kLate | eo_flag::kNoPose);
+  EXPECT_EQ(georef->counters().late, 1u);
+  // And one inside the ring now is neither.
+  EXPECT_EQ(georef->push_mark(first + 1000 * k200Hz_ns + 1), EventResult::kEmitted);
+  ASSERT_EQ(sink.records.size(), 3u);
+  EXPECT_EQ(sink.records[2].flags, 0u);
 }
 
 TEST_F(QueueTest, HostEdgeWithoutClockIsEmittedAtOnceFlagged) {

@@ -1,18 +1,22 @@
 // The calibration-flight simulator: the pavia preset's counts and geometry, image points that
-// project from the truth, nav.csv that recomposes to the truth camera EO through core's chain,
+// project from the truth, nav.csv that recomposes to the truth camera EO (both checked with the
+// chain and the collinearity written out by hand, not with the functions the simulator uses),
 // the navigation errors' sigma and time correlation, blunders, bias, synchronisation offset, and
 // the written folder read back through the project reader.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <numeric>
 #include <set>
 #include <sstream>
+#include <vector>
 
+#include <GeographicLib/LocalCartesian.hpp>
 #include <nlohmann/json.hpp>
 
 #include "georef/core/camera_mount.hpp"
@@ -201,18 +205,67 @@ TEST(SimulatePavia, ControlIsSpreadOverTheBlock) {
   EXPECT_GT(xmax, 2000.0);
 }
 
+namespace {
+
+// Independent of core's rotations and frames, and of the simulator's projection, for the two
+// tests below: the products of docs/frames.md multiplied out by hand, GeographicLib's
+// LocalCartesian for L (origin on the ellipsoid, x east, y north, z up), and the collinearity
+// equations in their classical elementwise form.
+
+// R = Rx(omega) Ry(phi) Rz(kappa) (docs/frames.md), multiplied out.
+Eigen::Matrix3d hand_R_from_opk(const core::OmegaPhiKappa& opk) {
+  const double co = std::cos(opk.omega_rad), so = std::sin(opk.omega_rad);
+  const double cp = std::cos(opk.phi_rad), sp = std::sin(opk.phi_rad);
+  const double ck = std::cos(opk.kappa_rad), sk = std::sin(opk.kappa_rad);
+  Eigen::Matrix3d R;
+  R << cp * ck, -cp * sk, sp,                                    //
+      co * sk + so * sp * ck, co * ck - so * sp * sk, -so * cp,  //
+      so * sk - co * sp * ck, so * ck + co * sp * sk, co * cp;
+  return R;
+}
+
+// R_n_b = Rz(heading) Ry(pitch) Rx(roll) (docs/frames.md), multiplied out.
+Eigen::Matrix3d hand_R_n_b(const core::RollPitchHeading& rph) {
+  const double cr = std::cos(rph.roll_rad), sr = std::sin(rph.roll_rad);
+  const double cp = std::cos(rph.pitch_rad), sp = std::sin(rph.pitch_rad);
+  const double ch = std::cos(rph.heading_rad), sh = std::sin(rph.heading_rad);
+  Eigen::Matrix3d R;
+  R << ch * cp, ch * sp * sr - sh * cr, ch * sp * cr + sh * sr,  //
+      sh * cp, sh * sp * sr + ch * cr, sh * sp * cr - ch * sr,   //
+      -sp, cp * sr, cp * cr;
+  return R;
+}
+
+// Photo coordinates (mm) of p_L seen from a camera at p_c_L with attitude R = R_L_c, undistorted.
+// From p_L = p_c_L + s R (x - x0, y - y0, -f): with d = p_L - p_c_L, R^T d = s (x - x0, y - y0,
+// -f), so s = -(R^T d)_3 / f and
+//   x = x0 - f (r11 dX + r21 dY + r31 dZ) / (r13 dX + r23 dY + r33 dZ)
+//   y = y0 - f (r12 dX + r22 dY + r32 dZ) / (r13 dX + r23 dY + r33 dZ).
+Eigen::Vector2d hand_collinearity_mm(const InteriorOrientation& io, const Eigen::Matrix3d& R,
+                                     const Eigen::Vector3d& p_c_L, const Eigen::Vector3d& p_L) {
+  const double dX = p_L.x() - p_c_L.x(), dY = p_L.y() - p_c_L.y(), dZ = p_L.z() - p_c_L.z();
+  const double den = R(0, 2) * dX + R(1, 2) * dY + R(2, 2) * dZ;
+  return {io.x0_mm - io.focal_mm * (R(0, 0) * dX + R(1, 0) * dY + R(2, 0) * dZ) / den,
+          io.y0_mm - io.focal_mm * (R(0, 1) * dX + R(1, 1) * dY + R(2, 1) * dZ) / den};
+}
+
+}  // namespace
+
 TEST(SimulatePavia, ImagePointsProjectFromTheTruth) {
-  // Re-project each true point with the true EO (R_L_c rebuilt from omega, phi, kappa): the
-  // residual is the injected noise, sigma 5 um (10492 coordinates: the sample sigma is within
-  // 3 % at > 4 standard errors of 0.7 %), mean ~0.
+  // Re-project each true point with the true EO, R_L_c rebuilt from the written omega, phi,
+  // kappa by hand and projected with the hand collinearity equations (not the simulator's
+  // project_camera_point_mm, nor core's R_from_opk): the residual is the injected noise,
+  // sigma 5 um (10492 coordinates: the sample sigma is within 3 % at > 4 standard errors of
+  // 0.7 %), mean ~0.
   for (const bool clean : {false, true}) {
     const Simulation& s = clean ? clean_pavia() : noisy_pavia();
     const InteriorOrientation& io = s.config.camera.io;
+    ASSERT_TRUE(io.distortion.none());  // the hand equations have none
     double sum2 = 0.0, sum = 0.0, worst = 0.0;
     for (const SimObservation& o : s.observations) {
       const SimImage& im = s.images[o.image];
-      const Eigen::Vector2d xy =
-          project_mm(io, core::R_from_opk(im.camera_opk), im.camera.p_c_L, s.points[o.point].p_L);
+      const Eigen::Vector2d xy = hand_collinearity_mm(io, hand_R_from_opk(im.camera_opk),
+                                                      im.camera.p_c_L, s.points[o.point].p_L);
       const double dx = o.x_mm - xy.x(), dy = o.y_mm - xy.y();
       sum += dx + dy;
       sum2 += dx * dx + dy * dy;
@@ -221,7 +274,10 @@ TEST(SimulatePavia, ImagePointsProjectFromTheTruth) {
       EXPECT_LE(std::abs(xy.y()), 115.0 + 1e-9);
     }
     const double n = 2.0 * static_cast<double>(s.observations.size());
+    std::printf("%s: worst residual %.3g mm\n", clean ? "clean" : "noisy", worst);
     if (clean) {
+      // Rounding only: opk written from R_L_c and rebuilt (1e-15 rad, x 300 mm) and the
+      // division (1e-16 relative of 115 mm): < 1e-12 mm; 1e-9 mm leaves room.
       EXPECT_LT(worst, 1e-9);
     } else {
       EXPECT_NEAR(std::sqrt(sum2 / n) * 1e3, 5.0, 0.15);
@@ -231,16 +287,42 @@ TEST(SimulatePavia, ImagePointsProjectFromTheTruth) {
 }
 
 TEST(SimulatePavia, NavRecomposesToTheTruthCameraEo) {
-  // Noise-free: nav.csv's IMU pose with the true mount through core gives the truth camera EO.
+  // Noise-free: nav.csv's IMU pose with the true mount gives the truth camera EO, the chain
+  // R_L_c = R_L_n(IMU) R_n_b R_b_c, p_c_L = p_imu_L + R_L_b lever_b written out with
+  // GeographicLib's LocalCartesian for L and R_L_n (its M maps ENU at a point to L) and the hand
+  // rotations, where the simulator uses core::camera_pose_local.
   const Simulation& s = clean_pavia();
-  core::CameraMountModel mount;
-  ASSERT_TRUE(mount.configure(pavia().mount).ok());
+  const core::CameraMount& mount = pavia().mount;
+  const GeographicLib::LocalCartesian local(s.origin.lat_deg, s.origin.lon_deg, 0.0);
+  Eigen::Matrix3d R_enu_n;  // NED -> ENU
+  R_enu_n << 0, 1, 0, 1, 0, 0, 0, 0, -1;
+  double worst_p_m = 0.0, worst_imu_m = 0.0, worst_a_rad = 0.0;
   for (const SimImage& im : s.images) {
-    const core::CameraPoseLocal c =
-        core::camera_pose_local(s.frame, im.nav.imu, core::R_n_b_from_rph(im.nav.rph), mount);
-    EXPECT_LT((c.p_c_L - im.camera.p_c_L).norm(), 1e-9);
-    EXPECT_LT(core::rotation_angle_between(c.R_L_c, im.camera.R_L_c), 1e-12);
+    Eigen::Vector3d p_imu_L;
+    std::vector<double> M(9);
+    local.Forward(rad_to_deg(im.nav.imu.lat_rad), rad_to_deg(im.nav.imu.lon_rad),
+                  im.nav.imu.h_ell_m, p_imu_L.x(), p_imu_L.y(), p_imu_L.z(), M);
+    const Eigen::Matrix3d R_L_enu =
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(M.data());
+    const Eigen::Matrix3d R_L_b = R_L_enu * R_enu_n * hand_R_n_b(im.nav.rph);
+    const Eigen::Vector3d p_c_L = p_imu_L + R_L_b * mount.lever_b;
+    const Eigen::Matrix3d R_L_c = R_L_b * hand_R_from_opk(mount.boresight);
+    worst_imu_m = std::max(worst_imu_m, (p_imu_L - im.imu_L).norm());
+    worst_p_m = std::max(worst_p_m, (p_c_L - im.camera.p_c_L).norm());
+    worst_a_rad = std::max(worst_a_rad, core::rotation_angle_between(R_L_c, im.camera.R_L_c));
+    // The camera looks down: its z axis (toward the projection centre) is within roll + pitch +
+    // the boresight's 0.7 deg (< 4 deg) of L up.
+    EXPECT_GT(R_L_c(2, 2), std::cos(deg_to_rad(4.0)));
   }
+  // L coordinates from two implementations of geocentric differences: each ECEF coordinate of
+  // 6.4e6 m carries 1e-9 m, so a few nm apart; 1e-8 m is rounding, not a frame error (a wrong
+  // Euler order or frame moves the 0.33 m lever arm by millimetres).
+  std::printf("hand chain vs the simulator's: IMU %.3g m, camera %.3g m, attitude %.3g rad\n",
+              worst_imu_m, worst_p_m, worst_a_rad);
+  EXPECT_LT(worst_imu_m, 1e-8);
+  EXPECT_LT(worst_p_m, 1e-8);
+  // Products of a few rotations, each entry rounded to ~1e-16: 1e-12 rad is rounding.
+  EXPECT_LT(worst_a_rad, 1e-12);
   // The true mount is the seed's.
   EXPECT_NEAR(rad_to_deg(s.config.mount.boresight.omega_rad), 180.6665, 1e-12);
   EXPECT_NEAR(s.config.mount.lever_b.x(), -0.187, 1e-15);

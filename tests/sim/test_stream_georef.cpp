@@ -103,15 +103,15 @@ struct Worst {
   double position_m = 0.0, attitude_rad = 0.0, pulse_ns = 0.0;
 };
 
-// The truth camera at the true mid-exposure time, written out from the simulator's definition.
+// The truth camera at the true mid-exposure time, written out from the simulator's definition
+// with hand-multiplied rotations and GeographicLib's frames (support/truth.hpp), none of core's.
 void compare(const core::EoRecord& eo, GpsTime true_mid, const Flight& flight,
              const core::GeoreferencerConfig& config, Worst& worst) {
-  const TruthState truth = flight.at(true_mid);
-  const Eigen::Matrix3d R_L_b = flight.frame().R_L_G() * test::truth_R_G_b(truth);
-  const Eigen::Vector3d p_c_L = truth.p_L + R_L_b * config.mount.lever_b;
-  const Eigen::Matrix3d R_L_c = R_L_b * core::R_from_opk(config.mount.boresight);
-  worst.position_m = std::max(worst.position_m, (eo.p_c_L - p_c_L).norm());
-  worst.attitude_rad = std::max(worst.attitude_rad, core::rotation_angle_between(eo.R_L_c, R_L_c));
+  const test::TruthFrame::Camera truth =
+      test::TruthFrame(flight).camera(flight.at(true_mid), config.mount);
+  worst.position_m = std::max(worst.position_m, (eo.p_c_L - truth.p_c_L).norm());
+  worst.attitude_rad =
+      std::max(worst.attitude_rad, core::rotation_angle_between(eo.R_L_c, truth.R_L_c));
 }
 
 struct Case {
