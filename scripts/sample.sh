@@ -71,7 +71,15 @@ echo "== 4. against the truth (the first exposures come before the clock model l
 
 echo "== 5. georef replay of georefd's recording"
 "$bin/tools/georef" replay "$out"/rec/*.grec -o "$out/replayed.csv"
-cmp "$out/eo.csv" "$out/replayed.csv" && echo "   the replay's EO log is byte-identical to the live one"
+# Not `cmp ... && echo`: set -e ignores a failure on the left of &&, and the script would go on
+# and exit 0 with a replay that differs from the live run.
+if ! cmp "$out/eo.csv" "$out/replayed.csv"; then
+  echo "   the replay's EO log differs from the live one" >&2
+  exit 1
+fi
+echo "   the replay's EO log is byte-identical to the live one"
 
 echo "== 6. the bundled sample flight (data/sample) through the on-board core"
-"$bin/tools/georef-replay-sample" data/sample --out "$out/core"
+# Exit 1 (and so the script) if an exposure has no pose or is beyond the bounds that the test
+# sample.replay_bundled_flight holds it to.
+"$bin/tools/georef-replay-sample" data/sample --out "$out/core" --max-mm 0.1 --max-mgon 0.04

@@ -511,6 +511,127 @@ TEST(ApplanixFrames, BrokenChecksumIsCountedAndTheNextFrameFound) {
   test::expect_counters_add_up(d, sink.all.size());
 }
 
+// ---- single-byte checksum corruptions (no fixture needed) ------------------------------------
+//
+// applanix_decoder.hpp (ICD Table 2): the ushort checksum makes the sum of all little-endian
+// 16-bit words of the frame, "$#" included, zero mod 2^16; a wrong sum or a wrong "$#" is a
+// checksum failure. Each checksum byte and each terminator byte is corrupted alone (a check of
+// only the low byte of the sum passes a corrupted high byte), and a payload byte.
+
+// Group 5 (event 1), spelled out field by field. The checksum was computed outside this file (a
+// Python transcription of the rule above); the builder event() must give the same bytes.
+const Bytes kEvent5Frame = {
+    '$',  'G',  'R',  'P',                           // group start
+    0x05, 0x00,                                      // group 5: event 1
+    0x24, 0x00,                                      // byte count 36 (= 44 - 8)
+    0x00, 0x00, 0x00, 0x00, 0xD1, 0xEB, 0x0B, 0x41,  // Time 1: 228730.125 s (double)
+    0x00, 0x00, 0x00, 0x00, 0x00, 0x40, 0x9F, 0x40,  // Time 2: 2000.0 s (double)
+    0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00,  // distance tag 0 m (double)
+    0x01,                                            // time types: Time 1 GPS, Time 2 POS
+    0x01,                                            // distance type: POS distance
+    0x07, 0x00, 0x00, 0x00,                          // event pulse number 7
+    0x00, 0x00,                                      // pad to a multiple of 4
+    0xBA, 0x96,                                      // checksum 0x96BA
+    '$',  '#',                                       // group end
+};
+constexpr std::size_t kEventPulseAt = 34;
+constexpr std::int32_t kEventWeek = 2299;
+
+// Feeds `corrupted` and an event one second later (pulse 8), in one chunk and byte by byte: the
+// corrupted frame gives no record, is one checksum failure with all its bytes skipped, and the
+// frame after it decodes.
+void expect_checksum_failure_then_next_frame(const Bytes& corrupted) {
+  const Bytes next = event(5, 228731.125, kGps, 8);
+  const Bytes stream = concat({corrupted, next});
+  for (const std::size_t max_chunk : {stream.size(), std::size_t{1}}) {
+    SCOPED_TRACE(max_chunk);
+    ApplanixDecoder d(ApplanixDecoderConfig{kEventWeek});
+    CapturingSink sink;
+    std::mt19937_64 rng(11);
+    test::feed_in_chunks(d, stream, sink, rng, max_chunk);
+    test::expect_counters_add_up(d, sink.all.size());
+    EXPECT_EQ(d.counters().checksum_failures, 1u);
+    EXPECT_EQ(d.counters().malformed + d.counters().oversize, 0u);
+    EXPECT_EQ(d.counters().frames_accepted, 1u);
+    EXPECT_EQ(d.counters().bytes_skipped, corrupted.size());
+    EXPECT_EQ(d.counters().bytes_in_frames, next.size());
+    EXPECT_EQ(d.buffered(), 0u);
+    ASSERT_EQ(sink.all.size(), 1u);
+    ASSERT_EQ(sink.events.size(), 1u);
+    EXPECT_EQ(sink.events[0].count, 8u);
+    EXPECT_EQ(sink.events[0].t_gps, week_seconds(kEventWeek, 228731.125));
+  }
+}
+
+TEST(ApplanixChecksum, SpelledOutFrameHasTheDocumentedChecksumAndDecodes) {
+  EXPECT_EQ(event(5, 228730.125, kGps, 7), kEvent5Frame);
+  ApplanixDecoder d(ApplanixDecoderConfig{kEventWeek});
+  const CapturingSink sink = decode_all(kEvent5Frame, d);
+  EXPECT_EQ(d.counters().frames_accepted, 1u);
+  EXPECT_EQ(d.counters().checksum_failures, 0u);
+  ASSERT_EQ(sink.events.size(), 1u);
+  EXPECT_EQ(sink.events[0].input, 1u);
+  EXPECT_EQ(sink.events[0].count, 7u);
+  EXPECT_EQ(sink.events[0].t_gps, week_seconds(kEventWeek, 228730.125));
+}
+
+TEST(ApplanixChecksum, EachChecksumAndTerminatorByteAloneWrongIsRejected) {
+  const std::size_t n = kEvent5Frame.size();
+  const std::pair<const char*, std::size_t> positions[] = {{"checksum low byte", n - 4},
+                                                           {"checksum high byte", n - 3},
+                                                           {"'$' of $#", n - 2},
+                                                           {"'#' of $#", n - 1}};
+  for (const auto& [what, at] : positions) {
+    SCOPED_TRACE(what);
+    Bytes f = kEvent5Frame;
+    f[at] ^= 0x01;
+    expect_checksum_failure_then_next_frame(f);
+  }
+}
+
+TEST(ApplanixChecksum, WrongTerminatorIsRejectedEvenWhenTheSumIsZero) {
+  // "$#" is part of the frame, not only of the sum: "$$" with the checksum made to match.
+  Bytes f = kEvent5Frame;
+  f[f.size() - 1] = '$';
+  const std::uint16_t delta = ('$' << 8) - ('#' << 8);  // what the changed byte adds to the sum
+  const auto checksum =
+      static_cast<std::uint16_t>((f[f.size() - 4] | (f[f.size() - 3] << 8)) - delta);
+  f[f.size() - 4] = static_cast<std::uint8_t>(checksum);
+  f[f.size() - 3] = static_cast<std::uint8_t>(checksum >> 8);
+  std::uint32_t sum = 0;
+  for (std::size_t i = 0; i < f.size(); i += 2) sum += f[i] | (f[i + 1] << 8);
+  ASSERT_EQ(sum & 0xFFFFu, 0u);
+  expect_checksum_failure_then_next_frame(f);
+}
+
+TEST(ApplanixChecksum, PayloadByteWithTheOldChecksumIsRejected) {
+  // The pulse number, and the high byte of a word (offset 15, in Time 1): a sum that looked at
+  // the low bytes only would miss the second.
+  for (const std::size_t at : {kEventPulseAt, std::size_t{15}}) {
+    SCOPED_TRACE(at);
+    Bytes f = kEvent5Frame;
+    f[at] ^= 0x01;
+    expect_checksum_failure_then_next_frame(f);
+  }
+}
+
+TEST(ApplanixChecksum, PayloadByteWithTheChecksumRecomputedDecodesTheNewValue) {
+  Bytes f = kEvent5Frame;
+  f[kEventPulseAt] = 9;
+  // The sum of the words before the checksum, plus "$#": the checksum is its negative.
+  std::uint32_t sum = '$' | ('#' << 8);
+  for (std::size_t i = 0; i + 4 < f.size(); i += 2) sum += f[i] | (f[i + 1] << 8);
+  const auto checksum = static_cast<std::uint16_t>(0x10000u - (sum & 0xFFFFu));
+  f[f.size() - 4] = static_cast<std::uint8_t>(checksum);
+  f[f.size() - 3] = static_cast<std::uint8_t>(checksum >> 8);
+  EXPECT_EQ(f, event(5, 228730.125, kGps, 9));
+  ApplanixDecoder d(ApplanixDecoderConfig{kEventWeek});
+  const CapturingSink sink = decode_all(f, d);
+  EXPECT_EQ(d.counters().checksum_failures, 0u);
+  ASSERT_EQ(sink.events.size(), 1u);
+  EXPECT_EQ(sink.events[0].count, 9u);
+}
+
 TEST(ApplanixFrames, AFrameInsideABrokenOneIsFound) {
   // A header declaring 200 bytes, followed by a complete real frame within those 200 bytes.
   const Bytes real = group1(6.0, kGps);

@@ -6,6 +6,7 @@
 // (+-5e-5 m), speed with 3 (+-5e-4 m/s), track and heading with 3-4 decimals.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -406,6 +407,82 @@ TEST(NmeaDecoderSentences, ChecksumRules) {
   EXPECT_EQ(d.counters.checksum_failures, 3u);
   ASSERT_EQ(navs_of(d, "HDT").size(), 1u);
   EXPECT_NEAR(deg(d.sink.navs[0].attitude.heading_rad), 123.4, 1e-12);
+}
+
+// --- single-character checksum corruptions (no fixture needed) --------------------------------
+//
+// nmea_decoder.hpp (gpsd packet.c nmea_checksum): "*hh", the 8-bit XOR of the characters
+// between '$' and '*', in two hex digits. Each digit is corrupted alone (a check of only one of
+// them passes the other), and a payload character.
+
+// The real GST of ChecksumIsTheXorBetweenDollarAndStar, with its printed checksum 62.
+const std::string kGstSentence = "$GPGST,195959.00,0.30,0.35,0.20,292.62,0.23,0.33,0.71*62\r\n";
+// A GGA after it, to show the resynchronisation.
+const std::string kNextGga =
+    sentence("GPGGA,120000.00,4807.038,N,01131.000,E,4,08,0.9,545.4,M,46.9,M,,");
+
+// Feeds `corrupted` and then kNextGga, in one chunk and byte by byte: the corrupted sentence gives
+// no record, is one checksum failure with all its bytes skipped, and the GGA decodes.
+void expect_checksum_failure_then_next_sentence(const std::string& corrupted) {
+  const std::vector<std::uint8_t> stream = bytes_of(corrupted + kNextGga);
+  for (const std::size_t chunk_bytes : {stream.size(), std::size_t{1}}) {
+    SCOPED_TRACE(chunk_bytes);
+    NmeaDecoder d;
+    CapturingSink sink;
+    for (std::size_t at = 0; at < stream.size(); at += chunk_bytes) {
+      d.feed(stream.data() + at, std::min(chunk_bytes, stream.size() - at), sink);
+    }
+    expect_counters_add_up(d, sink.all.size());
+    const auto& c = d.counters();
+    EXPECT_EQ(c.checksum_failures, 1u);
+    EXPECT_EQ(c.malformed + c.oversize, 0u);
+    EXPECT_EQ(c.frames_accepted, 1u);
+    EXPECT_EQ(c.bytes_skipped, corrupted.size());
+    EXPECT_EQ(c.bytes_in_frames, kNextGga.size());
+    ASSERT_EQ(sink.all.size(), 1u);
+    ASSERT_EQ(sink.navs.size(), 1u);
+    EXPECT_EQ(sink.navs[0].message_id, nmea_message_id("GGA"));
+    EXPECT_EQ(sink.navs[0].status, NavStatus::kGood);
+  }
+}
+
+TEST(NmeaChecksum, RealSentenceHasTheChecksumTheTestComputesAndDecodes) {
+  EXPECT_EQ(sentence("GPGST,195959.00,0.30,0.35,0.20,292.62,0.23,0.33,0.71"), kGstSentence);
+  const Decoded d = decode_text(kGstSentence);
+  EXPECT_EQ(d.counters.frames_accepted, 1u);
+  EXPECT_EQ(d.counters.bytes_skipped, 0u);
+  ASSERT_EQ(d.sink.navs.size(), 1u);
+  EXPECT_FLOAT_EQ(d.sink.navs[0].sigmas.down_m, 0.71f);
+}
+
+TEST(NmeaChecksum, EachChecksumDigitAloneWrongIsRejectedAndTheNextSentenceDecodes) {
+  const std::size_t star = kGstSentence.find('*');
+  for (const auto& [digit, replacement] : {std::pair{std::size_t{1}, '7'},     // 62 -> 72
+                                           std::pair{std::size_t{2}, '3'},     // 62 -> 63
+                                           std::pair{std::size_t{1}, 'A'},     // 62 -> A2
+                                           std::pair{std::size_t{2}, 'f'}}) {  // 62 -> 6f
+    std::string s = kGstSentence;
+    s[star + digit] = replacement;
+    SCOPED_TRACE(s);
+    expect_checksum_failure_then_next_sentence(s);
+  }
+}
+
+TEST(NmeaChecksum, PayloadCharacterWithTheOldChecksumIsRejected) {
+  std::string s = kGstSentence;
+  const std::size_t at = s.find(",0.71*") + 3;  // the altitude sigma 0.71 -> 0.61
+  ASSERT_EQ(s[at], '7');
+  s[at] = '6';
+  expect_checksum_failure_then_next_sentence(s);
+}
+
+TEST(NmeaChecksum, PayloadCharacterWithTheChecksumRecomputedDecodesTheNewValue) {
+  const std::string s = sentence("GPGST,195959.00,0.30,0.35,0.20,292.62,0.23,0.33,0.61");
+  EXPECT_EQ(s.substr(s.find('*')), "*63\r\n");  // '7' ^ '6' = 0x01 flips the low digit
+  const Decoded d = decode_text(s);
+  EXPECT_EQ(d.counters.checksum_failures, 0u);
+  ASSERT_EQ(d.sink.navs.size(), 1u);
+  EXPECT_FLOAT_EQ(d.sink.navs[0].sigmas.down_m, 0.61f);
 }
 
 TEST(NmeaDecoderSentences, OversizeAndResync) {

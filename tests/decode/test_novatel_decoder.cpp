@@ -7,6 +7,7 @@
 // decoder.
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -944,6 +945,162 @@ TEST(NovatelMixedPort, BinaryAndAsciiInterleavedEachDecoderFindsItsOwn) {
   EXPECT_EQ(both_a.sink.all, alone_a.sink.all);
   EXPECT_EQ(both_b.counters.checksum_failures, 0u);
   EXPECT_EQ(both_a.counters.checksum_failures, alone_a.counters.checksum_failures);
+}
+
+// ---- single-byte CRC corruptions (no fixture needed)
+// ---------------------------------------------------------
+//
+// The CRC (novatel_crc.hpp, OEM7 "32-Bit CRC", APN-030) covers sync through body in a binary log,
+// stored little-endian after the body, and the text between '#'/'%' and '*' in an ASCII log,
+// printed as 8 hex digits. The fixture tests only meet whole-frame damage; here every CRC byte,
+// every CRC digit and a payload byte are corrupted alone, and a check that compares only part of
+// the CRC fails. The frames are built with crc_bitwise (checked above against the catalogue's
+// check value) or spelled out from the OEM7 docs with their printed CRC.
+
+// TIME (101) body: clock status H, offset H+4, offset std H+12, UTC offset H+20, UTC year H+28,
+// month, day, hour, minute H+32..35, UTC ms H+36, UTC status H+40 (1 VALID).
+Bytes time_body(double utc_offset_s) {
+  Writer w;
+  w.u32(0).f64(0.0).f64(0.0).f64(utc_offset_s).u32(2019).u8(9).u8(10).u8(18).u8(57);
+  w.u32(46'000).u32(1);
+  return w.b;
+}
+
+// The long-header TIME log of GPS week 2070, 241084 s with a UTC offset of -18 s.
+Bytes time_frame(std::uint32_t ms_of_week = 241'084'000, double utc_offset_s = -18.0) {
+  return long_frame(101, 2070, ms_of_week, time_body(utc_offset_s));
+}
+
+// Feeds `corrupted` and then `next` (one log), in one chunk and byte by byte: the corrupted log
+// gives no record, is one CRC failure with all its bytes skipped, and `next` decodes.
+template <class D>
+void expect_crc_failure_then_next_log(const Bytes& corrupted, const Bytes& next) {
+  const Bytes stream = concat({corrupted, next});
+  const Decoded alone = decode<D>(next);
+  ASSERT_EQ(alone.sink.all.size(), 1u);
+  for (const std::size_t chunk_bytes : {std::size_t{0}, std::size_t{1}}) {
+    SCOPED_TRACE(chunk_bytes);
+    const Decoded run = decode<D>(stream, chunk_bytes);
+    EXPECT_EQ(run.counters.checksum_failures, 1u);
+    EXPECT_EQ(run.counters.malformed + run.counters.oversize, 0u);
+    EXPECT_EQ(run.counters.frames_accepted, 1u);
+    EXPECT_EQ(run.counters.bytes_skipped, corrupted.size());
+    EXPECT_EQ(run.counters.bytes_in_frames, next.size());
+    EXPECT_EQ(run.buffered, 0u);
+    EXPECT_EQ(run.sink.all, alone.sink.all);  // only the next log's record
+  }
+}
+
+TEST(NovatelBinaryCrc, HandBuiltLogDecodes) {
+  const Bytes f = time_frame();
+  ASSERT_EQ(f.size(), 28u + 44u + 4u);
+  const Decoded run = decode<NovatelBinaryDecoder>(f);
+  EXPECT_EQ(run.counters.frames_accepted, 1u);
+  ASSERT_EQ(run.sink.times.size(), 1u);
+  EXPECT_EQ(run.sink.times[0].t_gps, week_ms(2070, 241'084'000));
+  EXPECT_EQ(run.sink.times[0].gps_minus_utc_s, 18);
+  EXPECT_TRUE(run.sink.times[0].utc_offset_valid);
+}
+
+TEST(NovatelBinaryCrc, EachCrcByteAloneWrongIsRejectedAndTheNextLogDecodes) {
+  const Bytes good = time_frame();
+  for (std::size_t k = 0; k < 4; ++k) {  // the CRC, least significant byte first
+    SCOPED_TRACE("CRC byte " + std::to_string(k));
+    Bytes f = good;
+    f[f.size() - 4 + k] ^= 0x01;
+    expect_crc_failure_then_next_log<NovatelBinaryDecoder>(f, time_frame(241'085'000));
+  }
+}
+
+TEST(NovatelBinaryCrc, HeaderOrBodyByteWithTheOldCrcIsRejected) {
+  const Bytes good = time_frame();
+  // The low byte of the header's ms of week (offset 16), and the UTC offset's exponent byte
+  // (H+20+6: -18.0 = C032000000000000 -> -17.0 = C031000000000000).
+  for (const std::size_t at : {std::size_t{16}, std::size_t{28 + 20 + 6}}) {
+    SCOPED_TRACE("byte " + std::to_string(at));
+    Bytes f = good;
+    f[at] ^= 0x03;
+    expect_crc_failure_then_next_log<NovatelBinaryDecoder>(f, time_frame(241'085'000));
+  }
+}
+
+TEST(NovatelBinaryCrc, BodyByteWithTheCrcRecomputedDecodesTheNewValue) {
+  // The UTC offset's exponent byte changed (-18.0 -> -17.0) and the CRC recomputed here: the
+  // log is accepted and gives the new value, so the rejections above are the CRC's doing.
+  Bytes f = time_frame();
+  f[28 + 20 + 6] = 0x31;
+  f.resize(f.size() - 4);
+  append_crc(f);
+  EXPECT_EQ(f, time_frame(241'084'000, -17.0));
+  const Decoded run = decode<NovatelBinaryDecoder>(f);
+  EXPECT_EQ(run.counters.checksum_failures, 0u);
+  ASSERT_EQ(run.sink.times.size(), 1u);
+  EXPECT_EQ(run.sink.times[0].gps_minus_utc_s, 17);
+}
+
+// The MARK1PVAA example of the OEM7 docs with the CRC it prints (47b2778f).
+const std::string kMark1PvaContent =
+    "MARK1PVAA,COM1,0,74.5,FINESTEERING,1732,247231.455,02040020,5790,12002;1732,"
+    "247231.454623850,51.11693182283,-114.03885213810,1047.4525,0.0004,0.0004,-0.0006,"
+    "0.847121689,1.124640813,278.577037489,INS_SOLUTION_GOOD";
+const std::string kMark1PvaLog = "#" + kMark1PvaContent + "*47b2778f\r\n";
+
+// A short INSPVASA after it, to show the resynchronisation.
+Bytes next_ascii_log() {
+  return bytes_of(
+      ascii_log('%',
+                "INSPVASA,2209,490712.000;2209,490712.000000000,51.15043713712,-114.03067872932,"
+                "1080.3580,0.0014,-0.0007,0.0015,-0.293782412,0.302470613,157.989827209,"
+                "INS_SOLUTION_GOOD"));
+}
+
+// Another hex digit (lower case, as NovAtel prints them): the digit's value + 1 mod 16.
+char other_hex_digit(char c) {
+  const std::string digits = "0123456789abcdef";
+  const std::size_t at =
+      digits.find(static_cast<char>(std::tolower(static_cast<unsigned char>(c))));
+  return digits[(at + 1) % 16];
+}
+
+TEST(NovatelAsciiCrc, DocsExampleHasTheCrcTheTestComputesAndDecodes) {
+  EXPECT_EQ(ascii_log('#', kMark1PvaContent), kMark1PvaLog);
+  const Decoded run = decode<NovatelAsciiDecoder>(bytes_of(kMark1PvaLog));
+  EXPECT_EQ(run.counters.frames_accepted, 1u);
+  EXPECT_EQ(run.counters.bytes_skipped, 0u);
+  ASSERT_EQ(run.sink.events.size(), 1u);
+  EXPECT_EQ(run.sink.events[0].t_gps, week_ns(1732, 247'231'454'623'850));
+}
+
+TEST(NovatelAsciiCrc, EachCrcDigitAloneWrongIsRejectedAndTheNextLogDecodes) {
+  const std::size_t star = kMark1PvaLog.find('*');
+  ASSERT_EQ(star, 1 + kMark1PvaContent.size());
+  for (std::size_t k = 1; k <= 8; ++k) {
+    SCOPED_TRACE("CRC digit " + std::to_string(k));
+    std::string f = kMark1PvaLog;
+    f[star + k] = other_hex_digit(f[star + k]);
+    expect_crc_failure_then_next_log<NovatelAsciiDecoder>(bytes_of(f), next_ascii_log());
+  }
+}
+
+TEST(NovatelAsciiCrc, PayloadCharacterWithTheOldCrcIsRejected) {
+  // The last digit of the latitude, 51.11693182283 -> ...284.
+  const std::size_t at = kMark1PvaLog.find("51.11693182283") + 13;
+  std::string f = kMark1PvaLog;
+  ASSERT_EQ(f[at], '3');
+  f[at] = '4';
+  expect_crc_failure_then_next_log<NovatelAsciiDecoder>(bytes_of(f), next_ascii_log());
+}
+
+TEST(NovatelAsciiCrc, PayloadCharacterWithTheCrcRecomputedDecodesTheNewValue) {
+  std::string content = kMark1PvaContent;
+  const std::size_t at = content.find("51.11693182283") + 13;
+  content[at] = '4';
+  const std::string f = ascii_log('#', content);
+  EXPECT_NE(f.substr(f.find('*')), kMark1PvaLog.substr(kMark1PvaLog.find('*')));
+  const Decoded run = decode<NovatelAsciiDecoder>(bytes_of(f));
+  EXPECT_EQ(run.counters.checksum_failures, 0u);
+  ASSERT_EQ(run.sink.events.size(), 1u);
+  EXPECT_NEAR(run.sink.events[0].solution.position.lat_rad, 51.11693182284 * kDeg, 1e-15);
 }
 
 // ---- corruption suite on every capture

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -577,6 +578,122 @@ TEST(UbxFrames, BadChecksumOversizeImpossibleLengthAndPolls) {
   EXPECT_EQ(c.unknown_messages, 2u);
   EXPECT_EQ(c.bytes_in_frames, poll.size() + mon.size());
   EXPECT_EQ(c.bytes_skipped, bad.size() + oversize.size() + short_pvt.size());
+}
+
+// --- Single-byte checksum corruptions, on a frame spelled out here (no fixture needed).
+//
+// UBX-18010854 "UBX checksum": CK_A and CK_B are the 8-bit Fletcher running sums over class, id,
+// length and payload (CK_A += byte; CK_B += CK_A, each mod 256), sent CK_A then CK_B. A test that
+// flips a payload bit breaks both bytes at once, so a check of only one of them would still pass
+// it; each byte is corrupted alone below.
+
+// NAV-TIMEGPS, week 2299, 228730 s - 422153 ns, leapS 18 s, all valid. CK_A CK_B were computed
+// outside this file (a Python transcription of the running sums above).
+const std::vector<std::uint8_t> kTimeGpsFrame = {
+    0xB5, 0x62,              // sync chars
+    0x01, 0x20,              // class NAV, id TIMEGPS
+    0x10, 0x00,              // payload length 16, little-endian
+    0x90, 0x24, 0xA2, 0x0D,  // iTOW 228730000 ms
+    0xF7, 0x8E, 0xF9, 0xFF,  // fTOW -422153 ns
+    0xFB, 0x08,              // week 2299
+    0x12,                    // leapS 18 s
+    0x07,                    // valid: towValid | weekValid | leapSValid
+    0x00, 0x00, 0x00, 0x00,  // tAcc 0 ns
+    0x2D, 0x33,              // CK_A, CK_B
+};
+constexpr std::size_t kTimeGpsLeapSAt = 16, kTimeGpsCkAAt = 22, kTimeGpsCkBAt = 23;
+
+// The running sums of the specification, byte by byte (the closed form in frame() is the other
+// independent form): rewrites the last two bytes of `f` to match its class..payload.
+std::vector<std::uint8_t> with_checksum_recomputed(std::vector<std::uint8_t> f) {
+  std::uint8_t ck_a = 0, ck_b = 0;
+  for (std::size_t i = 2; i + 2 < f.size(); ++i) {
+    ck_a = static_cast<std::uint8_t>(ck_a + f[i]);
+    ck_b = static_cast<std::uint8_t>(ck_b + ck_a);
+  }
+  f[f.size() - 2] = ck_a;
+  f[f.size() - 1] = ck_b;
+  return f;
+}
+
+// Feeds `corrupted` followed by a good NAV-TIMEGPS one second later, in one chunk and byte by
+// byte: the corrupted frame gives no record, is one checksum failure and all of its bytes are
+// skipped, and the frame after it decodes (the decoder resynchronised).
+void expect_checksum_failure_then_next_frame(const std::vector<std::uint8_t>& corrupted) {
+  const auto next = timegps(228'731'000, 0, 2299, 18, 0x07);
+  const auto stream = cat({corrupted, next});
+  for (const std::size_t chunk_bytes : {stream.size(), std::size_t{1}}) {
+    SCOPED_TRACE(chunk_bytes);
+    UbxDecoder d;
+    CapturingSink s;
+    for (std::size_t at = 0; at < stream.size(); at += chunk_bytes) {
+      d.feed(stream.data() + at, std::min(chunk_bytes, stream.size() - at), s);
+    }
+    expect_counters_add_up(d, s.all.size());
+    const auto& c = d.counters();
+    EXPECT_EQ(c.checksum_failures, 1u);
+    EXPECT_EQ(c.malformed + c.oversize, 0u);
+    EXPECT_EQ(c.frames_accepted, 1u);
+    EXPECT_EQ(c.bytes_skipped, corrupted.size());
+    EXPECT_EQ(c.bytes_in_frames, next.size());
+    EXPECT_EQ(d.buffered(), 0u);
+    ASSERT_EQ(s.all.size(), 1u);
+    ASSERT_EQ(s.times.size(), 1u);
+    EXPECT_EQ(s.times[0].t_gps, core::gps_time_from_week(2299, 228'731'000'000'000LL));
+  }
+}
+
+TEST(UbxChecksum, SpelledOutFrameHasTheDocumentedChecksumAndDecodes) {
+  // Both of the test's checksum forms reproduce the spelled-out bytes.
+  EXPECT_EQ(timegps(228'730'000, -422'153, 2299, 18, 0x07), kTimeGpsFrame);
+  EXPECT_EQ(with_checksum_recomputed(kTimeGpsFrame), kTimeGpsFrame);
+  // Zero-length polls worked by hand: over class, id, 0, 0 the sums are CK_A = class + id and
+  // CK_B = 4 class + 3 id (mod 256). CFG-PRT (06 00): 06 18; MON-VER (0A 04): 0E 34.
+  EXPECT_EQ(frame(0x06, 0x00, {}),
+            (std::vector<std::uint8_t>{0xB5, 0x62, 0x06, 0x00, 0, 0, 0x06, 0x18}));
+  EXPECT_EQ(frame(0x0A, 0x04, {}),
+            (std::vector<std::uint8_t>{0xB5, 0x62, 0x0A, 0x04, 0, 0, 0x0E, 0x34}));
+  UbxDecoder d;
+  const CapturingSink s = decode(d, kTimeGpsFrame);
+  EXPECT_EQ(d.counters().frames_accepted, 1u);
+  EXPECT_EQ(d.counters().checksum_failures, 0u);
+  ASSERT_EQ(s.times.size(), 1u);
+  EXPECT_EQ(s.times[0].t_gps, core::gps_time_from_week(2299, 228'730'000'000'000LL - 422'153));
+  EXPECT_EQ(s.times[0].gps_minus_utc_s, 18);
+  EXPECT_TRUE(s.times[0].time_valid);
+}
+
+TEST(UbxChecksum, OnlyCkAWrongIsRejectedAndTheNextFrameDecodes) {
+  auto f = kTimeGpsFrame;
+  f[kTimeGpsCkAAt] ^= 0x01;  // CK_B still right
+  expect_checksum_failure_then_next_frame(f);
+}
+
+TEST(UbxChecksum, OnlyCkBWrongIsRejectedAndTheNextFrameDecodes) {
+  auto f = kTimeGpsFrame;
+  f[kTimeGpsCkBAt] ^= 0x01;  // CK_A still right
+  expect_checksum_failure_then_next_frame(f);
+}
+
+TEST(UbxChecksum, PayloadByteWithTheOldChecksumIsRejected) {
+  auto f = kTimeGpsFrame;
+  f[kTimeGpsLeapSAt] = 17;
+  expect_checksum_failure_then_next_frame(f);
+}
+
+TEST(UbxChecksum, PayloadByteWithBothChecksumBytesRecomputedDecodesTheNewValue) {
+  // The same change with CK_A and CK_B made to match: accepted, and the decoder reads the new
+  // leapS -- so the corruptions above fail on the checksum, not on something else in the frame.
+  auto f = kTimeGpsFrame;
+  f[kTimeGpsLeapSAt] = 17;
+  f = with_checksum_recomputed(f);
+  EXPECT_NE(f[kTimeGpsCkAAt], kTimeGpsFrame[kTimeGpsCkAAt]);
+  EXPECT_NE(f[kTimeGpsCkBAt], kTimeGpsFrame[kTimeGpsCkBAt]);
+  UbxDecoder d;
+  const CapturingSink s = decode(d, f);
+  EXPECT_EQ(d.counters().checksum_failures, 0u);
+  ASSERT_EQ(s.times.size(), 1u);
+  EXPECT_EQ(s.times[0].gps_minus_utc_s, 17);
 }
 
 TEST(UbxFrames, ResetForgetsThePartialFrame) {

@@ -2,13 +2,16 @@
 // host arrival times, pps.csv, edges.csv, sample.json, calibration.json) through the on-board core
 // in host-time order -- clock model, navigation history, georeferencer -- writes the EO log, and,
 // when the folder has truth_eo.csv, reports the error of every exposure against it.
-// Usage: georef-replay-sample DIR [--out OUT_DIR]
+// Usage: georef-replay-sample DIR [--out OUT_DIR] [--max-mm MM] [--max-mgon MGON]
+// Exit 1 if an exposure of truth_eo.csv has no pose, or the worst error exceeds a given bound.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -103,7 +106,15 @@ void write_atomically(const std::filesystem::path& path, const std::string& cont
   std::filesystem::rename(tmp, path);
 }
 
-int run(const std::filesystem::path& dir, const std::filesystem::path& out_dir) {
+// Bounds on the worst error against truth_eo.csv (infinite: report only).
+struct Bounds {
+  double max_mm = std::numeric_limits<double>::infinity();
+  double max_mgon = std::numeric_limits<double>::infinity();
+  bool given() const { return std::isfinite(max_mm) || std::isfinite(max_mgon); }
+};
+
+int run(const std::filesystem::path& dir, const std::filesystem::path& out_dir,
+        const Bounds& bounds) {
   const nlohmann::json sample = read_json(dir / "sample.json");
   const nlohmann::json calibration = read_json(dir / "calibration.json");
   const std::string sample_file = (dir / "sample.json").string();
@@ -203,7 +214,11 @@ int run(const std::filesystem::path& dir, const std::filesystem::path& out_dir) 
       clock.fit_pairs());
   std::printf("  -> wrote %s\n", eo_path.string().c_str());
 
-  if (!std::filesystem::exists(dir / "truth_eo.csv")) return 0;
+  if (!std::filesystem::exists(dir / "truth_eo.csv")) {
+    if (bounds.given())
+      throw Failure((dir / "truth_eo.csv").string() + ": needed by --max-mm/--max-mgon");
+    return 0;
+  }
   const CsvTable truth = CsvTable::read((dir / "truth_eo.csv").string());
   const std::size_t t_image = truth.column("image");
   const std::size_t tx = truth.column("x_L_m"), ty = truth.column("y_L_m"),
@@ -231,7 +246,17 @@ int run(const std::filesystem::path& dir, const std::filesystem::path& out_dir) 
       "  -> against truth_eo.csv (%zu exposures): worst projection centre %.3f mm, "
       "worst attitude %.4f mgon\n",
       compared, worst_position_m * 1e3, core::rad_to_mgon(worst_attitude_rad));
-  return compared == truth.rows() ? 0 : 1;
+  const bool within = worst_position_m * 1e3 <= bounds.max_mm &&
+                      core::rad_to_mgon(worst_attitude_rad) <= bounds.max_mgon;
+  if (!within) {
+    std::printf("  -> FAILED: beyond the bounds (%g mm, %g mgon)\n", bounds.max_mm,
+                bounds.max_mgon);
+  }
+  if (compared != truth.rows()) {
+    std::printf("  -> FAILED: %zu of %zu exposures of truth_eo.csv have no pose\n",
+                truth.rows() - compared, truth.rows());
+  }
+  return compared == truth.rows() && within ? 0 : 1;
 }
 
 }  // namespace
@@ -239,25 +264,39 @@ int run(const std::filesystem::path& dir, const std::filesystem::path& out_dir) 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty() || args[0] == "--help" || args[0] == "-h") {
-    std::cout << "usage: georef-replay-sample DIR [--out OUT_DIR]\n"
+    std::cout << "usage: georef-replay-sample DIR [--out OUT_DIR] [--max-mm MM] [--max-mgon MGON]\n"
                  "Replays a flight folder (nav.csv, pps.csv, edges.csv, sample.json,\n"
                  "calibration.json) through the on-board core and writes OUT_DIR/eo.csv\n"
                  "(default OUT_DIR: out/<name of DIR>). With truth_eo.csv in DIR, reports the\n"
-                 "error of every exposure against it.\n";
+                 "error of every exposure against it; exit 1 if one has no pose or the worst\n"
+                 "error exceeds --max-mm (projection centre) or --max-mgon (attitude).\n";
     return args.empty() ? 2 : 0;
   }
   const std::filesystem::path dir = args[0];
   std::filesystem::path out_dir = std::filesystem::path("out") / dir.filename();
+  Bounds bounds;
+  // A bound: a number >= 0, or nothing (usage error).
+  const auto bound = [](const std::string& text, double& out) {
+    char* end = nullptr;
+    out = std::strtod(text.c_str(), &end);
+    return !text.empty() && *end == '\0' && out >= 0.0;
+  };
   for (std::size_t i = 1; i < args.size(); ++i) {
     if (args[i] == "--out" && i + 1 < args.size()) {
       out_dir = args[++i];
+    } else if (args[i] == "--max-mm" && i + 1 < args.size() && bound(args[i + 1], bounds.max_mm)) {
+      ++i;
+    } else if (args[i] == "--max-mgon" && i + 1 < args.size() &&
+               bound(args[i + 1], bounds.max_mgon)) {
+      ++i;
     } else {
-      std::cerr << "georef-replay-sample: unknown argument '" << args[i] << "' (see --help)\n";
+      std::cerr << "georef-replay-sample: unknown argument or bad value at '" << args[i]
+                << "' (see --help)\n";
       return 2;
     }
   }
   try {
-    return run(dir, out_dir);
+    return run(dir, out_dir, bounds);
   } catch (const std::exception& e) {
     std::cerr << "georef-replay-sample: " << e.what() << "\n";
     return 1;
