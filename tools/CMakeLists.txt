@@ -25,8 +25,8 @@ georef_warnings(georef-replay-sample)
 # The host command line: decode and replay always; simulate, at, calibrate, evaluate and
 # experiment with the calibration (GEOREF_BUILD_CALIBRATION; main.cpp sees GEOREF_CLI_CALIBRATION).
 find_package(CLI11 REQUIRED)
-add_executable(georef georef/main.cpp georef/decode_command.cpp georef/replay_command.cpp
-                      georef/recorded_setup.cpp)
+add_executable(georef georef/main.cpp georef/cli_errors.cpp georef/decode_command.cpp
+                      georef/replay_command.cpp georef/recorded_setup.cpp)
 target_include_directories(georef PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(georef PRIVATE georef_core georef_recording_replay georef_eo_io georef_daemon_config
                                      georef_tools_common georef_host_tables CLI11::CLI11

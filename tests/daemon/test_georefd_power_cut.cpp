@@ -108,7 +108,11 @@ TEST(GeorefdPowerCut, HundredKillsEachRecordingReopensAndReplaysTheWrittenLog) {
     // log may hold only records of the lost interval.
     const int code = run({kGeoref, "replay", recording, "-o", replayed}, life.dir + "/replay.log");
     ASSERT_TRUE(code == 0 || code == 3) << slurp(life.dir + "/replay.log");
-    const auto again = lines_of(slurp(replayed));
+    // On exit 3 the replay writes nothing (it never replaces an output with a header-only file):
+    // its log is then the header alone, which the live log starts with too.
+    const auto again =
+        code == 3 ? std::vector<std::string>(live.begin(), live.begin() + (live.empty() ? 0 : 1))
+                  : lines_of(slurp(replayed));
     std::size_t common = 0;
     while (common < live.size() && common < again.size() && live[common] == again[common]) ++common;
     // Beyond the common part, the live log may hold the records of the lost interval (at 25

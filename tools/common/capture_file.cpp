@@ -1,7 +1,9 @@
 #include "common/capture_file.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <fstream>
+#include <utility>
 
 namespace georef::tools {
 namespace {
@@ -118,6 +120,20 @@ void add_packet(Capture& cap, const std::uint8_t* p, std::size_t n, std::uint32_
   cap.chunks.push_back(std::move(chunk));
 }
 
+// Reading stops at the first damage: after a bad length nothing says where the next record
+// starts. What was read before it is kept.
+void stop_at_damage(Capture& cap, std::size_t at, std::size_t size, std::string what) {
+  cap.damage = CaptureDamage{at, cap.packets, size - at, std::move(what)};
+}
+
+std::string of_bytes(std::size_t have, std::size_t need) {
+  return "(" + std::to_string(have) + " of " + std::to_string(need) + " bytes)";
+}
+
+// libpcap refuses a record longer than this whatever the file's snapshot length says
+// (MAXIMUM_SNAPLEN): a longer one is a damaged length, not a packet.
+constexpr std::size_t kMaxSnaplen = 262144;
+
 void read_pcap(const std::string& path, const std::vector<std::uint8_t>& d, Capture& cap,
                std::uint16_t port) {
   Reader r{d};
@@ -130,13 +146,26 @@ void read_pcap(const std::string& path, const std::vector<std::uint8_t>& d, Capt
     nanos = r.u32(0) == 0xA1B23C4D;
   }
   if (d.size() < 24) throw CaptureError(path + ": pcap header truncated");
+  const std::size_t snaplen = r.u32(16);
+  const std::size_t max_caplen = std::max(snaplen, kMaxSnaplen);
   const std::uint32_t link = r.u32(20);
   std::size_t at = 24;
-  while (at + 16 <= d.size()) {
+  while (at < d.size()) {
+    const std::size_t left = d.size() - at;
+    if (left < 16) {
+      return stop_at_damage(cap, at, d.size(),
+                            "the file ends inside a record header " + of_bytes(left, 16));
+    }
     const std::int64_t sec = r.u32(at), frac = r.u32(at + 4);
     const std::size_t caplen = r.u32(at + 8);
-    if (at + 16 + caplen > d.size()) {
-      throw CaptureError(path + ": packet at byte " + std::to_string(at) + " truncated");
+    if (caplen > max_caplen) {
+      return stop_at_damage(cap, at, d.size(),
+                            "bad record length " + std::to_string(caplen) +
+                                " (the snapshot length is " + std::to_string(snaplen) + ")");
+    }
+    if (caplen > left - 16) {
+      return stop_at_damage(cap, at, d.size(),
+                            "the file ends inside the record " + of_bytes(left - 16, caplen));
     }
     add_packet(cap, d.data() + at + 16, caplen, link,
                sec * 1'000'000'000 + frac * (nanos ? 1 : 1000), port);
@@ -144,25 +173,53 @@ void read_pcap(const std::string& path, const std::vector<std::uint8_t>& d, Capt
   }
 }
 
-void read_pcapng(const std::string& path, const std::vector<std::uint8_t>& d, Capture& cap,
-                 std::uint16_t port) {
+// Why the block at `at` (of `left` bytes to the end of the file) cannot be read; empty if it can.
+std::string pcapng_block_damage(const Reader& r, std::size_t at, std::size_t left) {
+  const std::size_t length = r.u32(at + 4);
+  if (length < 12 || length % 4 != 0) return "bad block length " + std::to_string(length);
+  if (length > left) return "the file ends inside the block " + of_bytes(left, length);
+  // Every block repeats its length at its end: a length that was damaged does not match.
+  const std::size_t trailer = r.u32(at + length - 4);
+  if (trailer != length) {
+    return "block length " + std::to_string(length) +
+           " differs from its copy at the block's end (" + std::to_string(trailer) + ")";
+  }
+  if (r.u32(at) == 6 && length >= 32) {  // enhanced packet: 28 header bytes, data, ..., trailer
+    const std::size_t caplen = r.u32(at + 20);
+    if (32 + caplen > length) {
+      return "packet length " + std::to_string(caplen) + " does not fit its block of " +
+             std::to_string(length) + " bytes";
+    }
+  }
+  return {};
+}
+
+void read_pcapng(const std::vector<std::uint8_t>& d, Capture& cap, std::uint16_t port) {
   Reader r{d};
   std::vector<std::uint32_t> links;  // per interface of the current section
   std::size_t at = 0;
-  while (at + 12 <= d.size()) {
+  while (at < d.size()) {
+    const std::size_t left = d.size() - at;
+    if (left < 12) {
+      return stop_at_damage(cap, at, d.size(),
+                            "the file ends inside a block header " + of_bytes(left, 12));
+    }
     std::uint32_t raw_type;
     std::memcpy(&raw_type, d.data() + at, 4);
     if (raw_type == 0x0A0D0D0A) {  // same in both byte orders
       // Section header: its byte-order magic decides the endianness of the section.
       std::uint32_t bom;
       std::memcpy(&bom, d.data() + at + 8, 4);
+      if (bom != 0x1A2B3C4D && bom != 0x4D3C2B1A) {
+        return stop_at_damage(cap, at, d.size(), "section header with a bad byte-order magic");
+      }
       r.swap = bom == 0x4D3C2B1A;
+    }
+    if (std::string damage = pcapng_block_damage(r, at, left); !damage.empty()) {
+      return stop_at_damage(cap, at, d.size(), std::move(damage));
     }
     const std::uint32_t type = r.u32(at);
     const std::size_t length = r.u32(at + 4);
-    if (length < 12 || at + length > d.size()) {
-      throw CaptureError(path + ": block at byte " + std::to_string(at) + " has a bad length");
-    }
     if (type == 0x0A0D0D0A) {
       links.clear();
     } else if (type == 1 && length >= 20) {  // interface description
@@ -171,7 +228,6 @@ void read_pcapng(const std::string& path, const std::vector<std::uint8_t>& d, Ca
       const std::uint32_t iface = r.u32(at + 8);
       const std::uint64_t ts = (static_cast<std::uint64_t>(r.u32(at + 12)) << 32) | r.u32(at + 16);
       const std::size_t caplen = r.u32(at + 20);
-      if (28 + caplen > length) throw CaptureError(path + ": packet longer than its block");
       const std::uint32_t link = iface < links.size() ? links[iface] : kLinkEthernet;
       // Default timestamp resolution: microseconds (if_tsresol not read).
       add_packet(cap, d.data() + at + 28, caplen, link, static_cast<std::int64_t>(ts) * 1000, port);
@@ -220,12 +276,19 @@ Capture read_capture(const std::string& path, std::uint16_t port) {
     }
     if (magic == 0x0A0D0D0A) {
       cap.kind = Capture::Kind::kPcapng;
-      read_pcapng(path, d, cap, port);
+      read_pcapng(d, cap, port);
       return cap;
     }
   }
   cap.chunks.push_back(CaptureChunk{0, 0, 0, false, std::move(d)});
   return cap;
+}
+
+std::string describe_damage(const CaptureDamage& damage) {
+  return "damaged at byte " + std::to_string(damage.offset) + " (after packet " +
+         std::to_string(damage.packets_before) + "): " + damage.what + "; the " +
+         std::to_string(damage.packets_before) + " packets before it are read, the last " +
+         std::to_string(damage.bytes_unread) + " bytes are not";
 }
 
 std::vector<std::uint8_t> concatenated(const Capture& capture) {

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/capture_file.hpp"
+#include "georef/cli_errors.hpp"
 #include "georef/core/decode/decoder_set.hpp"
 #include "georef/core/gps_week.hpp"
 #include "georef/core/units.hpp"
@@ -203,6 +204,12 @@ int run_decode(const DecodeOptions& options) {
     std::fprintf(stderr, "georef decode: %s\n", e.what());
     return 1;
   }
+  // A damaged capture is decoded up to the damage (a killed tcpdump, a full disk): one warning,
+  // and the exit code says whether any frame came out of what was read.
+  if (capture.damage) {
+    std::fprintf(stderr, "georef decode: warning: %s: %s\n", options.file.c_str(),
+                 describe_damage(*capture.damage).c_str());
+  }
   Silent silent;
   std::unique_ptr<Printer> printer;
   if (!options.counters_only) printer = std::make_unique<Printer>(options.format == "jsonl");
@@ -234,9 +241,13 @@ int run_decode(const DecodeOptions& options) {
 
   // The counters, on stderr so that stdout stays a clean table.
   if (packets) {
-    std::fprintf(stderr, "%s: %zu packets, %zu without a UDP/TCP payload%s\n", options.file.c_str(),
-                 capture.packets, capture.packets_skipped,
-                 options.port ? " or on other ports" : "");
+    const std::string damaged =
+        capture.damage ? ", damaged at byte " + std::to_string(capture.damage->offset) + " (" +
+                             std::to_string(capture.damage->bytes_unread) + " bytes unread)"
+                       : "";
+    std::fprintf(stderr, "%s: %zu packets, %zu without a UDP/TCP payload%s%s\n",
+                 options.file.c_str(), capture.packets, capture.packets_skipped,
+                 options.port ? " or on other ports" : "", damaged.c_str());
   }
   std::uint64_t frames = 0;
   const auto& multi = set->decoders();
@@ -272,7 +283,7 @@ void add_decode_command(CLI::App& app) {
       "Decode a receiver capture (raw bytes, or the UDP/TCP payloads of a pcap/pcapng file) and "
       "print its records (stdout) and the decoders' counters (stderr). Exit 3 if no valid frame "
       "was found.");
-  cmd->add_option("file", options->file, "capture file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("file", options->file, "capture file")->required()->check(input_file());
   cmd->add_option("--protocol,-p", options->protocol,
                   std::string("protocol: ") + core::decode::protocol_selection_names())
       ->capture_default_str();

@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "georef/cli_errors.hpp"
 #include "georef/core/gps_week.hpp"
 #include "georef/core/units.hpp"
 #include "georef/firmware/calibration_file.hpp"
@@ -246,6 +247,10 @@ int run_eo(const EoOptions& o) {
     const std::optional<std::int32_t> week =
         o.gps_week ? std::optional<std::int32_t>(static_cast<std::int32_t>(*o.gps_week))
                    : std::nullopt;
+    // The inputs after the usage (exit 2 first); a folder would fail deep in a reader unnamed.
+    for (const std::string* input : {&o.trajectory, &o.events, &o.smrmsg, &o.calibration}) {
+      if (!input->empty()) require_input_file(*input);
+    }
 
     core::GeoreferencerConfig config;
     if (!o.calibration.empty()) {

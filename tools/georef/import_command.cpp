@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "georef/cli_errors.hpp"
 #include "georef/core/units.hpp"
 #include "georef/host/interchange/colmap.hpp"
 #include "georef/host/interchange/crs.hpp"
@@ -180,6 +181,11 @@ int run_import(const ImportOptions& o) {
     if (o.sigma_en_m < 0.0 || o.sigma_u_m < 0.0 || !std::isfinite(o.sigma_en_m) ||
         !std::isfinite(o.sigma_u_m)) {
       throw UsageError("--sigma-en-m, --sigma-u-m: expected sigmas > 0 (metres)");
+    }
+    // A source that names a file is checked here (colmap and pix4d take folders): a folder or a
+    // missing file would otherwise fail deep in a reader without the file's name.
+    if (o.format == "odm" || o.format == "metashape" || o.format == "patb") {
+      for (const std::string& source : o.sources) require_input_file(source);
     }
     hi::ImportedProject p;
     if (o.format == "odm") {

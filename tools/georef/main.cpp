@@ -3,6 +3,7 @@
 // evaluate, experiment, montecarlo, import, export and tag.
 #include <CLI/CLI.hpp>
 
+#include "georef/cli_errors.hpp"
 #include "georef/decode_command.hpp"
 #include "georef/eo_command.hpp"
 #include "georef/replay_command.hpp"
@@ -39,7 +40,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // The one place a parse error becomes a message and an exit code (docs/protocols.md).
+    return georef::tools::finish_parse_error(app, e);
   }
   return 0;
 }
