@@ -60,14 +60,20 @@ endforeach()
 
 # The quick start's main job keeps working: every bundled exposure gets a pose, within 0.1 mm of
 # the simulator's truth (the clock model's +-1 us at 70 m/s), and the attitude within 0.04 mgon.
+# The program exits 1 when an exposure has no pose or a bound is exceeded; with
+# PASS_REGULAR_EXPRESSION CTest ignores the exit code, so the command prints it and the
+# expression requires "exit status 0".
 add_test(NAME sample.replay_bundled_flight
-         COMMAND georef-replay-sample ${PROJECT_SOURCE_DIR}/data/sample
-                 --out ${CMAKE_CURRENT_BINARY_DIR}/sample-replay)
+         COMMAND bash -c [=["$@"; status=$?; echo "exit status $status"; exit $status]=]
+                 replay_bundled_flight $<TARGET_FILE:georef-replay-sample>
+                 ${PROJECT_SOURCE_DIR}/data/sample --out ${CMAKE_CURRENT_BINARY_DIR}/sample-replay
+                 --max-mm 0.1 --max-mgon 0.04)
 set_tests_properties(sample.replay_bundled_flight PROPERTIES LABELS sample
-  PASS_REGULAR_EXPRESSION "44 EO records, 44 with pose.*worst projection centre 0\\.0[0-9][0-9] mm, worst attitude 0\\.0[0-3][0-9]+ mgon")
+  PASS_REGULAR_EXPRESSION "44 EO records, 44 with pose.*worst projection centre 0\\.0[0-9][0-9] mm, worst attitude 0\\.0[0-3][0-9]+ mgon.*exit status 0")
 
 # Tools' helpers (capture files, CSV tables).
 file(GLOB GEOREF_TOOLS_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_*.cpp)
+list(FILTER GEOREF_TOOLS_TESTS EXCLUDE REGEX "test_georef_cli\\.cpp$")  # runs the program: below
 foreach(source IN LISTS GEOREF_TOOLS_TESTS)
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
@@ -77,6 +83,18 @@ foreach(source IN LISTS GEOREF_TOOLS_TESTS)
   georef_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS tools)
 endforeach()
+
+# The georef program end to end (tests/tools/test_georef_cli.cpp): damaged captures decoded and
+# replayed up to the damage, outputs kept when a command fails, one-line errors and exit codes.
+add_executable(test_georef_cli tools/test_georef_cli.cpp)
+target_link_libraries(test_georef_cli PRIVATE GTest::gtest GTest::gtest_main)
+target_include_directories(test_georef_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(test_georef_cli PRIVATE GEOREF_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  GEOREF_GEOREF_EXE="$<TARGET_FILE:georef>" GEOREF_SIMSTREAM_EXE="$<TARGET_FILE:georef-simstream>"
+  GEOREF_CLI_CALIBRATION=$<BOOL:${GEOREF_BUILD_CALIBRATION}>)
+add_dependencies(test_georef_cli georef georef-simstream)
+georef_warnings(test_georef_cli)
+gtest_discover_tests(test_georef_cli DISCOVERY_TIMEOUT 60 PROPERTIES LABELS tools)
 
 # `georef decode` on real captures (skipped where ../shared is absent: the command exits 1).
 set(GEOREF_FIXTURES_DIR ${PROJECT_SOURCE_DIR}/../shared/fixtures)
@@ -99,7 +117,7 @@ if(EXISTS ${GEOREF_FIXTURES_DIR})
                    --events ${CMAKE_CURRENT_SOURCE_DIR}/data/oem7_ins1_events.csv --max-gap-ms 1100
                    -o ${CMAKE_CURRENT_BINARY_DIR}/replay_oem7_ins1_eo.csv)
   set_tests_properties(replay.cli_novatel_capture_with_event_csv PROPERTIES LABELS replay
-    PASS_REGULAR_EXPRESSION "243 navigation samples \\(0 rejected\\), 2 marks.*2 EO records, 2 with pose")
+    PASS_REGULAR_EXPRESSION "243 navigation samples \\(0 rejected, 0 implausible, 0 records off the time line\\), 2 marks.*2 EO records, 2 with pose")
 else()
   message(STATUS "../shared/fixtures not found: the decode CLI tests are not registered")
 endif()
@@ -157,4 +175,14 @@ fi
 echo ok
 ]=] install_layout ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install-layout)
   set_tests_properties(install.layout PROPERTIES LABELS install TIMEOUT 120)
+endif()
+
+# The kept list of mutations (tests/mutation/mutations.toml, run by scripts/mutate.py) still
+# applies to the code: each fault's text occurs exactly once in its file, so the list cannot rot
+# silently as the code changes.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND AND Python3_VERSION VERSION_GREATER_EQUAL 3.11)
+  add_test(NAME mutation.list_applies
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/mutate.py --check)
+  set_tests_properties(mutation.list_applies PROPERTIES LABELS mutation)
 endif()

@@ -53,10 +53,19 @@ const char* to_string(EventSource source) {
 }
 
 const char* eo_flag::name(int bit) {
-  static constexpr const char* kNames[kCount] = {
-      "gap",        "extrapolated", "no-pose",        "nav-degraded",
-      "clock-none", "clock-coarse", "clock-holdover", "clock-holdover-exceeded",
-      "late",       "forced",       "queue-overflow", "grid-out-of-domain"};
+  static constexpr const char* kNames[kCount] = {"gap",
+                                                 "extrapolated",
+                                                 "no-pose",
+                                                 "nav-degraded",
+                                                 "clock-none",
+                                                 "clock-coarse",
+                                                 "clock-holdover",
+                                                 "clock-holdover-exceeded",
+                                                 "late",
+                                                 "forced",
+                                                 "queue-overflow",
+                                                 "grid-out-of-domain",
+                                                 "nav-implausible"};
   return bit >= 0 && bit < kCount ? kNames[bit] : "?";
 }
 
@@ -112,7 +121,7 @@ void Georeferencer::pop_front() {
   --pending_count_;
 }
 
-NavPushResult Georeferencer::push_nav(const NavSample& sample) {
+NavPushResult Georeferencer::push_nav(const NavSample& sample, bool follows_break) {
   GEOREF_EXPECTS(configured_);
   if (history_.jumps_back(sample.t_gps)) {
     // The receiver's time jumps back and the history will start over: the waiting events are
@@ -120,7 +129,7 @@ NavPushResult Georeferencer::push_nav(const NavSample& sample) {
     // They are resolved now, forced, with the samples of their own time line.
     resolve_all_forced();
   }
-  const NavPushResult result = history_.push(sample);
+  const NavPushResult result = history_.push(sample, follows_break);
   if (result == NavPushResult::kAccepted) emit_bracketed();
   return result;
 }
@@ -254,8 +263,7 @@ void Georeferencer::resolve(const PendingEvent& event, std::uint32_t extra_flags
     const InterpolationResult nav = history_.at(event.t_mid);
     record.bracket_ns = nav.bracket_ns;
     record.outside_ns = nav.outside_ns;
-    if (!history_.empty() && event.t_mid < history_.oldest_time() &&
-        history_.counters().evicted > 0) {
+    if (!history_.empty() && event.t_mid < history_.oldest_time() && history_.has_evicted()) {
       record.flags |= eo_flag::kLate;  // the samples that covered it have been overwritten
     }
     switch (nav.outcome) {
@@ -275,6 +283,7 @@ void Georeferencer::resolve(const PendingEvent& event, std::uint32_t extra_flags
         break;
     }
     if (posed) fill_pose(nav.solution, record);
+    if (posed && nav.solution.across_break) record.flags |= eo_flag::kNavImplausible;
     if (posed && nav.solution.status < config_.min_good_status) {
       record.flags |= eo_flag::kNavDegraded;
     }

@@ -141,6 +141,7 @@ ConfigCheck NavHistory::configure(const InterpolationLimits& limits) {
 void NavHistory::clear() {
   head_ = 0;
   size_ = 0;
+  evicted_since_clear_ = false;
 }
 
 const NavHistory::Entry& NavHistory::entry(std::size_t age_index) const {
@@ -157,7 +158,7 @@ GpsTime NavHistory::newest_time() const {
   return entry(size_ - 1).t_gps;
 }
 
-NavPushResult NavHistory::push(const NavSample& sample) {
+NavPushResult NavHistory::push(const NavSample& sample, bool follows_break) {
   GEOREF_EXPECTS(configured_);
   if (!plausible(sample)) {
     ++counters_.rejected_invalid;
@@ -182,11 +183,13 @@ NavPushResult NavHistory::push(const NavSample& sample) {
   e.sigmas = sample.sigmas;
   e.status = sample.status;
   e.has_sigmas = sample.has_sigmas;
+  e.follows_break = follows_break;
 
   if (size_ == kCapacity) {
     ring_[head_] = e;
     head_ = (head_ + 1) % kCapacity;
     ++counters_.evicted;
+    evicted_since_clear_ = true;
   } else {
     ring_[(head_ + size_) % kCapacity] = e;
     ++size_;
@@ -221,6 +224,7 @@ NavSolutionEcef NavHistory::interpolate(const Entry& e0, const Entry& e1, GpsTim
   out.status = e0.status < e1.status ? e0.status : e1.status;
   out.has_sigmas = e0.has_sigmas && e1.has_sigmas;
   if (out.has_sigmas) out.sigmas = lerp(e0.sigmas, e1.sigmas, s);
+  out.across_break = e1.follows_break;
   return out;
 }
 

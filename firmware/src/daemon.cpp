@@ -27,6 +27,7 @@
 #include "georef/firmware/live_feed.hpp"
 #include "georef/firmware/pipeline.hpp"
 #include "georef/firmware/recording_writer.hpp"
+#include "georef/hal/clock.hpp"
 #include "georef/hal/fd_stream.hpp"
 #include "georef/hal/gpio_edge.hpp"
 #include "georef/hal/pps.hpp"
@@ -46,16 +47,6 @@ constexpr std::uint16_t kNoteStart = 1;
 constexpr std::uint16_t kNoteStop = 2;
 constexpr std::int64_t kKernelPpsServiceNs = 100'000'000;  // /dev/ppsN keeps the newest pulse only
 
-std::int64_t mono_now() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-std::int64_t real_now() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
 double cpu_seconds() {
   timespec ts{};
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
@@ -205,7 +196,7 @@ struct Daemon::State final : core::EoSink {
     if (n == 0) return;  // cannot happen with 4 KiB (see the formatters); never a partial line
     eo_log.write_line(line, n);
     feed.send_line(line, n);
-    if (in_bytes) latency.add(mono_now() - bytes_read_ns);
+    if (in_bytes) latency.add(hal::monotonic_ns() - bytes_read_ns);
     if (tagging) tagger.offer(record);
   }
 
@@ -451,7 +442,7 @@ struct Daemon::State final : core::EoSink {
     if (capacity == 0) return 0;
     const PipelineCounters& pc = pipeline.counters();
     const core::Georeferencer& g = pipeline.georeferencer();
-    const core::ClockMapping clock = g.clock().map(mono_now());
+    const core::ClockMapping clock = g.clock().map(hal::monotonic_ns());
     const auto& dc = pipeline.decoders().decoders();
     // The decoder that found the stream (most frames): the others skip every byte by design.
     std::uint64_t frames = 0, crc = 0, skipped = 0;
@@ -463,7 +454,7 @@ struct Daemon::State final : core::EoSink {
         skipped = k.bytes_skipped;
       }
     }
-    const double up_s = 1e-9 * static_cast<double>(mono_now() - start_mono_ns);
+    const double up_s = 1e-9 * static_cast<double>(hal::monotonic_ns() - start_mono_ns);
     const double cpu_s = cpu_seconds() - start_cpu_s;
     double user_s = 0.0, system_s = 0.0;
     cpu_split(user_s, system_s);
@@ -481,11 +472,11 @@ struct Daemon::State final : core::EoSink {
         out, capacity,
         "up %.1f s; port %s, %" PRIu64 " bytes, %" PRIu64 " frames, %" PRIu64
         " checksum failures, %" PRIu64 " bytes skipped, %" PRIu64 " reopens; nav %s, %" PRIu64
-        " samples (%" PRIu64 " rejected, %" PRIu64 " time jumps back, %" PRIu64
-        " forward); clock %s (%" PRIu64 " PPS, %" PRIu64 " unpaired); events %" PRIu64
-        " (camera edges %" PRIu64 ", marks %" PRIu64 "); EO %" PRIu64 " (%" PRIu64
-        " no pose, %" PRIu64 " flagged); drops: queue %" PRIu64 ", eo-log %" PRIu64
-        ", recorder %" PRIu64 ", feed %" PRIu64
+        " samples (%" PRIu64 " rejected, %" PRIu64 " implausible, %" PRIu64
+        " off the time line, %" PRIu64 " time jumps back, %" PRIu64 " forward); clock %s (%" PRIu64
+        " PPS, %" PRIu64 " unpaired); events %" PRIu64 " (camera edges %" PRIu64 ", marks %" PRIu64
+        "); EO %" PRIu64 " (%" PRIu64 " no pose, %" PRIu64 " flagged); drops: queue %" PRIu64
+        ", eo-log %" PRIu64 ", recorder %" PRIu64 ", feed %" PRIu64
         "; recorder %s%s; cpu %.3f s "
         "(%.4f %% of a core; process user %.3f s, system %.3f s); latency p50 %.0f us p99 %.0f us "
         "(%" PRIu64
@@ -496,10 +487,10 @@ struct Daemon::State final : core::EoSink {
         " line-buffer refills",
         up_s, port_state, pc.bytes, frames, crc, skipped,
         receiver ? receiver->counters().reopens : 0, core::to_string(pc.last_nav_status),
-        pc.nav_samples, pc.nav_rejected, pc.receiver_time_jumps_back,
-        pc.receiver_time_jumps_forward, core::to_string(clock.status), pc.pps_edges,
-        pc.pps_unpaired, g.counters().events, pc.camera_edges, pc.marks, eo_records, eo_no_pose,
-        eo_flagged, g.counters().queue_overflows, eo_log.counters().write_errors,
+        pc.nav_samples, pc.nav_rejected, pc.nav_implausible, pc.nav_records_off_time_line,
+        pc.receiver_time_jumps_back, pc.receiver_time_jumps_forward, core::to_string(clock.status),
+        pc.pps_edges, pc.pps_unpaired, g.counters().events, pc.camera_edges, pc.marks, eo_records,
+        eo_no_pose, eo_flagged, g.counters().queue_overflows, eo_log.counters().write_errors,
         rc ? rc->records_dropped : 0, feed.counters().dropped_slow, recording ? "on" : "off",
         rc && rc->disk_full ? " (DISK FULL)" : "", cpu_s, up_s > 0 ? 100.0 * cpu_s / up_s : 0.0,
         user_s, system_s, latency.quantile_us(0.5), latency.quantile_us(0.99), latency.total(),
@@ -672,7 +663,7 @@ bool Daemon::start(std::string& error) {
     error = s.config.source_path + ": " + c.field + ": expected " + c.expected;
     return false;
   }
-  const std::int64_t now_real = real_now();
+  const std::int64_t now_real = hal::realtime_ns();
   const std::string eo_path = expand_time_pattern(s.config.eo_log_path, now_real / 1'000'000'000);
   // [images] first: a folder that is not there stops the start before anything is created. Its
   // thread starts before the real-time settings, which are the loop's alone.
@@ -698,7 +689,7 @@ bool Daemon::start(std::string& error) {
   }
   if (!s.open_signals(error)) return false;
   if (!s.open_edges(error)) return false;
-  const std::int64_t now_mono = mono_now();
+  const std::int64_t now_mono = hal::monotonic_ns();
   if (!s.open_recorder(error, now_mono, now_real)) return false;
   s.advance_timer(now_mono);  // the grid starts at the first record
   if (!s.open_receiver(error)) return false;
@@ -737,7 +728,7 @@ int Daemon::run() {
     for (pollfd& p : fds) p = pollfd{-1, POLLIN, 0};
     fds[kSignal].fd = s.signal_fd;
     // The port: in the poll set in prompt mode; in batch mode drained on time (below).
-    const std::int64_t now = mono_now();
+    const std::int64_t now = hal::monotonic_ns();
     const bool prompt = s.serial_prompt();
     if (prompt && !s.batching.prompt) ++s.batching.prompt_windows;
     s.batching.prompt = prompt;
@@ -805,7 +796,7 @@ int Daemon::run() {
     }
 
     // Time first, then the inputs (each read later than `turn`): the grid stays ordered.
-    const std::int64_t turn = mono_now();
+    const std::int64_t turn = hal::monotonic_ns();
     s.advance_timer(turn);
     if (fds[kSignal].revents != 0) s.handle_signals();
     const std::uint64_t camera_edges_before = s.pipeline.counters().camera_edges;
@@ -838,7 +829,7 @@ int Daemon::run() {
     }
     if (fds[kFeed].revents != 0) s.feed.accept_clients();
 
-    const std::int64_t after = mono_now();
+    const std::int64_t after = hal::monotonic_ns();
     if (s.receiver) s.receiver->maintain(after);
     for (std::size_t i = 0; i < s.fifo_count; ++i) s.fifos[i].fifo.stream().maintain(after);
     if (s.recording) s.recorder.maybe_flush(after);
@@ -859,7 +850,7 @@ int Daemon::run() {
   sd_notify(0, "STOPPING=1");
   // What waits in the port's buffer (up to a batch in batch mode) goes in first.
   if (s.receiver && s.receiver->poll_fd() >= 0) s.service_receiver();
-  const std::int64_t end = mono_now();
+  const std::int64_t end = hal::monotonic_ns();
   s.advance_timer(end);
   if (s.recording) s.recorder.append_note(end, kNoteStop, "georefd stop");
   s.pipeline.finish();
@@ -867,7 +858,7 @@ int Daemon::run() {
   if (s.tagging) {
     s.tagger.stop();
     s.next_image_feed_ns = 0;  // the final counts, whenever the last line went
-    s.feed_image_counts(mono_now());
+    s.feed_image_counts(hal::monotonic_ns());
   }
   s.print_status();
   int code = 0;

@@ -427,6 +427,27 @@ void read_navigation(const Reader& r, DaemonConfig& c) {
       r.choice(t, "navigation", "min_good_status", {"invalid", "aligning", "degraded", "good"}, 3));
 }
 
+void read_plausibility(const Reader& r, DaemonConfig& c) {
+  const toml::table* t =
+      r.section("plausibility", {"enabled", "max_speed_mps", "max_accel_mps2", "max_rate_dps",
+                                 "max_angular_accel_dps2", "position_margin_m",
+                                 "velocity_margin_mps", "attitude_margin_deg"});
+  core::PlausibilityLimits& p = c.pipeline.plausibility;
+  const core::PlausibilityLimits d;
+  p.enabled = r.flag(t, "plausibility", "enabled", d.enabled);
+  p.max_speed_mps = r.number(t, "plausibility", "max_speed_mps", d.max_speed_mps, 1e-3, 3000);
+  p.max_accel_mps2 = r.number(t, "plausibility", "max_accel_mps2", d.max_accel_mps2, 1e-3, 1000);
+  p.max_rate_dps = r.number(t, "plausibility", "max_rate_dps", d.max_rate_dps, 1e-3, 3600);
+  p.max_angular_accel_dps2 =
+      r.number(t, "plausibility", "max_angular_accel_dps2", d.max_angular_accel_dps2, 1e-3, 1e5);
+  p.position_margin_m =
+      r.number(t, "plausibility", "position_margin_m", d.position_margin_m, 0.0, 1e5);
+  p.velocity_margin_mps =
+      r.number(t, "plausibility", "velocity_margin_mps", d.velocity_margin_mps, 0.0, 1000);
+  p.attitude_margin_deg =
+      r.number(t, "plausibility", "attitude_margin_deg", d.attitude_margin_deg, 0.0, 180);
+}
+
 void read_output(const Reader& r, DaemonConfig& c) {
   const toml::table* t = r.section(
       "output", {"eo_log", "format", "feed_socket", "feed_socket_mode", "status_interval_s"});
@@ -532,8 +553,8 @@ ConfigResult parse_daemon_config(const std::string& text, const std::string& nam
       return result;
     }
     const Reader r(root, name);
-    r.check_sections({"receiver", "camera", "pps", "calibration", "frame", "navigation", "output",
-                      "recorder", "realtime", "daemon", "images"});
+    r.check_sections({"receiver", "camera", "pps", "calibration", "frame", "navigation",
+                      "plausibility", "output", "recorder", "realtime", "daemon", "images"});
     DaemonConfig c;
     c.source_path = name;
     c.source_text = text;
@@ -544,6 +565,7 @@ ConfigResult parse_daemon_config(const std::string& text, const std::string& nam
     read_calibration(r, c, loader, context);
     read_frame(r, c);
     read_navigation(r, c);
+    read_plausibility(r, c);
     read_output(r, c);
     read_recorder(r, c);
     read_realtime(r, c);

@@ -28,6 +28,7 @@
 #include "georef/core/units.hpp"
 #include "georef/core/utc.hpp"
 #include "georef/firmware/eo_csv.hpp"
+#include "georef/hal/clock.hpp"
 #include "georef/host/interchange/crs.hpp"
 #include "georef/host/project/atomic_write.hpp"
 #include "georef/host/tagging/image_tags.hpp"
@@ -49,12 +50,6 @@ std::string lower_extension(const fs::path& p) {
   if (!ext.empty() && ext[0] == '.') ext.erase(0, 1);
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return ext;
-}
-
-std::int64_t monotonic_ns() {
-  timespec now{};
-  clock_gettime(CLOCK_MONOTONIC, &now);
-  return static_cast<std::int64_t>(now.tv_sec) * 1'000'000'000 + now.tv_nsec;
 }
 
 // The EO of one record, as the EO log's reader makes it of the same row (eo_source.hpp), so
@@ -179,7 +174,7 @@ struct ImageTagger::Impl {
       error(std::string(e.what()) + " (not tagged)");
       return;
     }
-    pairing->add_file(f.time_s, monotonic_ns());  // when we saw it: at or after it appeared
+    pairing->add_file(f.time_s, hal::monotonic_ns());  // when we saw it: at or after it appeared
     files.push_back(std::move(f));
   }
 
@@ -305,7 +300,7 @@ struct ImageTagger::Impl {
       const bool records = take_records();
       // Again when something came, or when a waiting file settles (not at every poll: an
       // update over a full window costs milliseconds).
-      const std::int64_t now = monotonic_ns();
+      const std::int64_t now = hal::monotonic_ns();
       if (records || files.size() != files_before ||
           (pairing->waiting() > 0 && now >= pairing->next_settle_ns())) {
         pair_and_tag(now);

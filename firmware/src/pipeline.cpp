@@ -20,12 +20,35 @@ class Pipeline::Samples : public core::decode::NavSampleSink {
   explicit Samples(Pipeline& p) : p_(p) {}
   void on_sample(const core::NavSample& s) override {
     ++p_.counters_.nav_samples;
-    if (p_.georef_->push_nav(s) != core::NavPushResult::kAccepted) {
-      ++p_.counters_.nav_rejected;
-      return;
+    const core::GateRelease release = p_.plausibility_.push(s);
+    for (int i = 0; i < release.count; ++i) {
+      const core::GatedSample& g = release.released[i];
+      bool follows_break = g.follows_break;
+      if (p_.hole_pending_ && g.sample.t_gps > p_.hole_after_) {
+        follows_break = true;  // the first sample after an epoch the time-line gate dropped
+        p_.hole_pending_ = false;
+      }
+      if (p_.georef_->push_nav(g.sample, follows_break) != core::NavPushResult::kAccepted) {
+        ++p_.counters_.nav_rejected;
+        continue;
+      }
+      p_.counters_.last_nav_status = g.sample.status;
+      p_.counters_.last_nav_time = g.sample.t_gps;
     }
-    p_.counters_.last_nav_status = s.status;
-    p_.counters_.last_nav_time = s.t_gps;
+    p_.counters_.nav_implausible = p_.plausibility_.counters().dropped;
+    p_.counters_.nav_jumps_confirmed = p_.plausibility_.counters().confirmed;
+  }
+
+ private:
+  Pipeline& p_;
+};
+
+class Pipeline::OnLine : public core::decode::TimedRecordSink {
+ public:
+  explicit OnLine(Pipeline& p) : p_(p) {}
+  void on_gated_record(const core::decode::NavRecord& r, std::int64_t t_arrival_mono_ns,
+                       bool starts_new_line) override {
+    p_.on_gated_record(r, t_arrival_mono_ns, starts_new_line);
   }
 
  private:
@@ -46,14 +69,22 @@ core::ConfigCheck Pipeline::configure(const PipelineConfig& config, core::EoSink
     assembler.time_jump_back_ns = config.georeferencer.interpolation.max_gap_ns;
   }
   if (const auto c = assembler_.configure(assembler); !c.ok()) return c;
+  core::decode::TimeLineGateConfig time_line;
+  time_line.jump_back_ns = assembler.time_jump_back_ns;
+  time_line.forward_tolerance_ns = config.max_nav_latency_ns + 500 * core::kNsPerMillisecond;
+  time_line.arrival_times_known = config.arrival_times_known;
+  if (const auto c = time_line_.configure(time_line); !c.ok()) return c;
+  if (const auto c = plausibility_.configure(config.plausibility); !c.ok()) return c;
   georef_ = std::make_unique<core::Georeferencer>();
   if (const auto c = georef_->configure(config.georeferencer, sink); !c.ok()) return c;
   decoders_ = std::make_unique<core::decode::DecoderSet>(config.protocol);
   records_ = std::make_unique<Records>(*this);
   samples_ = std::make_unique<Samples>(*this);
+  on_line_ = std::make_unique<OnLine>(*this);
   config_ = config;
   counters_ = PipelineCounters{};
   have_nav_time_ = false;
+  hole_pending_ = false;
   return core::ConfigCheck::valid();
 }
 
@@ -65,34 +96,43 @@ void Pipeline::on_bytes(std::int64_t t_mono_ns, const std::uint8_t* data, std::s
 }
 
 void Pipeline::on_nav_record(const core::decode::NavRecord& record) {
-  // A forward jump: the receiver's time moved on by more than the host time since the previous
-  // solution's bytes, beyond what latency can explain. That excess is the previous solution's
-  // latency minus this one's, plus how late a batched read stamped either: below max_nav_latency
-  // + 500 ms (the batch is at most 200 ms). A gap in the stream moves both clocks alike.
-  bool jumped_forward = false;
-  if (config_.arrival_times_known && record.time_valid && have_nav_time_ &&
-      record.t_gps > last_nav_gps_) {
-    const core::DurationNs excess =
-        (record.t_gps - last_nav_gps_) - (current_chunk_mono_ns_ - last_nav_arrival_mono_ns_);
-    jumped_forward = excess > config_.max_nav_latency_ns + 500 * core::kNsPerMillisecond;
+  const std::uint64_t dropped = time_line_.counters().dropped_records;
+  const core::GpsTime line_time = time_line_.line_time();
+  time_line_.on_record(record, current_chunk_mono_ns_, *on_line_);
+  if (time_line_.counters().dropped_records != dropped) {
+    // The dropped epoch left a hole after the line's newest time: the bracket across it is
+    // marked, as the plausibility gate marks the one across a refused solution.
+    hole_pending_ = true;
+    hole_after_ = line_time;
   }
+  counters_.nav_records_off_time_line = time_line_.counters().dropped_records;
+}
+
+void Pipeline::on_gated_record(const core::decode::NavRecord& record,
+                               std::int64_t t_arrival_mono_ns, bool starts_new_line) {
+  // The time-line gate has confirmed any jump of the receiver's time (back by more than max_gap,
+  // the history's rule; forward by more than the host time since the previous solution plus
+  // max_nav_latency + 500 ms: the excess is the previous solution's latency minus this one's,
+  // plus how late a batched read stamped either, the batch being at most 200 ms).
+  const bool jumped_back = starts_new_line && have_nav_time_ && record.t_gps < last_nav_gps_;
   // The assembler first: it emits the old time line's last sample, which the waiting events may
-  // still use, and it detects the jumps back (a solution older than its own by max_gap).
-  const std::uint64_t jumps_back = assembler_.counters().time_jumps_back;
+  // still use.
   assembler_.on_record(record, *samples_);
-  const bool jumped_back = assembler_.counters().time_jumps_back != jumps_back;
-  if (jumped_forward || jumped_back) {
+  if (starts_new_line) {
     ++(jumped_back ? counters_.receiver_time_jumps_back : counters_.receiver_time_jumps_forward);
     // Resolved at once, deterministically: left to the timer, an event waiting across a forward
     // jump would be forced or bracketed across the gap depending on where a read split the
     // epoch's messages; across a jump back it would wait for (and get) the wrong samples. And
-    // the clock model's PPS labels are the old time line's.
+    // the clock model's PPS labels are the old time line's. The plausibility gate's reference is
+    // of the old line too.
     georef_->on_receiver_time_jump();
+    plausibility_.restart();
+    hole_pending_ = false;  // the hole was on the line left behind
   }
-  if (record.time_valid && (!have_nav_time_ || record.t_gps > last_nav_gps_ || jumped_back)) {
+  if (record.time_valid && (!have_nav_time_ || record.t_gps > last_nav_gps_ || starts_new_line)) {
     have_nav_time_ = true;
     last_nav_gps_ = record.t_gps;
-    last_nav_arrival_mono_ns_ = current_chunk_mono_ns_;
+    last_nav_arrival_mono_ns_ = t_arrival_mono_ns;
   }
 }
 
@@ -158,7 +198,11 @@ void Pipeline::on_timer(std::int64_t t_mono_ns) {
 }
 
 void Pipeline::finish() {
+  time_line_.flush();  // held records the end of the stream never confirmed
   assembler_.flush(*samples_);
+  plausibility_.flush();
+  counters_.nav_records_off_time_line = time_line_.counters().dropped_records;
+  counters_.nav_implausible = plausibility_.counters().dropped;
   georef_->flush();
 }
 

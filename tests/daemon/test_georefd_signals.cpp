@@ -8,8 +8,8 @@
 // (not reopened) carried all of them to a client connected throughout.
 //
 // sd_notify (docs/georefd.md "systemd"): georefd under a NOTIFY_SOCKET the test binds, with
-// WATCHDOG_USEC = 200 ms: READY=1 (with a STATUS=) once its inputs and outputs are open,
-// WATCHDOG=1 every 100 ms while idle and while a flight plays, STOPPING=1 at SIGTERM as the last
+// WATCHDOG_USEC = 1 s: READY=1 (with a STATUS=) once its inputs and outputs are open,
+// WATCHDOG=1 every 500 ms while idle and while a flight plays, STOPPING=1 at SIGTERM as the last
 // message, every message from the daemon's pid. With WATCHDOG_PID naming another process, the
 // watchdog is not the daemon's: no WATCHDOG=1.
 #include <gtest/gtest.h>
@@ -325,7 +325,9 @@ TEST(GeorefdSignals, SdNotifyReadyWatchdogAndStopping) {
   setup.write_config();
   NotifySocket notify(setup.dir + "/notify.sock");
   ASSERT_TRUE(notify.bound());
-  const std::int64_t watchdog_usec = 200'000;
+  // 1 s: pings every 500 ms, so that the bound below (a gap shorter than WATCHDOG_USEC) leaves
+  // the scheduler 500 ms of slack on a loaded machine (at 200 ms a loaded CI saw a 207 ms gap).
+  const std::int64_t watchdog_usec = 1'000'000;
   Process player;
   ASSERT_TRUE(player.start({kPlayer, setup.dir + "/sim/flight.grec", "--pty", setup.pty(),
                             "--speed", "4", "--start-delay-ms", "1000", "--max-block-ms", "10000"},
@@ -345,7 +347,7 @@ TEST(GeorefdSignals, SdNotifyReadyWatchdogAndStopping) {
   EXPECT_TRUE(std::filesystem::exists(setup.socket())) << "the feed listens when READY=1 comes";
   ASSERT_TRUE(player.wait_for(60.0));
   ASSERT_EQ(player.exit_code(), 0) << slurp(setup.dir + "/play.log");
-  usleep(700'000);  // idle: no input (the port is gone), yet the loop pings the watchdog
+  usleep(1'600'000);  // idle for 3 ping periods: no input (the port is gone), yet it pings
   const std::int64_t t_term = mono_ns();
   ASSERT_TRUE(daemon.signal(SIGTERM));
   ASSERT_TRUE(daemon.wait_for(30.0));
@@ -367,9 +369,9 @@ TEST(GeorefdSignals, SdNotifyReadyWatchdogAndStopping) {
     EXPECT_EQ(m.text, "WATCHDOG=1");
     pings.push_back(m.t_ns);
   }
-  // WATCHDOG=1 every WATCHDOG_USEC / 2 (100 ms), from READY=1 to SIGTERM, idle or busy: never a
-  // gap anywhere near the 200 ms after which systemd would kill it (loosely: a loaded machine).
-  ASSERT_GE(pings.size(), 10u);
+  // WATCHDOG=1 every WATCHDOG_USEC / 2 (500 ms), from READY=1 to SIGTERM, idle or busy: never a
+  // gap of WATCHDOG_USEC, after which systemd would kill it.
+  ASSERT_GE(pings.size(), 6u);
   const std::int64_t half_ns = watchdog_usec * 1000 / 2;
   std::vector<std::int64_t> gaps;
   gaps.push_back(pings.front() - messages.front().t_ns);
@@ -387,7 +389,8 @@ TEST(GeorefdSignals, SdNotifyReadyWatchdogAndStopping) {
   EXPECT_GE(median, half_ns * 9 / 10) << "pinged more often than needed";
   EXPECT_LE(median, half_ns * 12 / 10) << "pinged less often than WATCHDOG_USEC / 2";
   const double span_s = 1e-9 * static_cast<double>(messages.back().t_ns - messages.front().t_ns);
-  EXPECT_GE(static_cast<double>(pings.size()), span_s / 0.1 * 0.8) << "about one ping per 100 ms";
+  EXPECT_GE(static_cast<double>(pings.size()), span_s / (1e-9 * static_cast<double>(half_ns)) * 0.8)
+      << "about one ping per WATCHDOG_USEC / 2";
 }
 
 TEST(GeorefdSignals, NoWatchdogPingsWhenTheWatchdogIsAnotherProcesses) {

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,7 @@
 #include "georef/firmware/recording_replay.hpp"
 #include "georef/firmware/recording_writer.hpp"
 #include "sim/flight.hpp"
+#include "sim/novatel_encoder.hpp"
 #include "sim/stream_generator.hpp"
 #include "support/truth.hpp"
 
@@ -72,18 +74,13 @@ StreamPlan stream_plan(StreamProtocol protocol, bool marks, double end_s) {
   return plan;
 }
 
-// The true camera at an exposure's mid-time: projection centre and R_L_c.
-struct TrueCamera {
-  Eigen::Vector3d p_c_L;
-  Eigen::Matrix3d R_L_c;
-};
+// The true camera at an exposure's mid-time: projection centre and R_L_c, with hand-multiplied
+// rotations and GeographicLib's frames (support/truth.hpp), none of core's.
+using TrueCamera = test::TruthFrame::Camera;
 
 TrueCamera true_camera(const Flight& flight, const PulseTruth& pulse,
                        const firmware::PipelineConfig& config) {
-  const TruthState truth = flight.at(pulse.t_mid);
-  const Eigen::Matrix3d R_L_b = flight.frame().R_L_G() * test::truth_R_G_b(truth);
-  return {truth.p_L + R_L_b * config.georeferencer.mount.lever_b,
-          R_L_b * core::R_from_opk(config.georeferencer.mount.boresight)};
+  return test::TruthFrame(flight).camera(flight.at(pulse.t_mid), config.georeferencer.mount);
 }
 
 // Feeds bytes and edges in host-time order, with a 10 ms timer, as georefd's event loop does.
@@ -282,6 +279,90 @@ TEST_P(PipelineTimeJumps, HostEdgesFollowTheReceiversTimeLine) {
   EXPECT_GE(must_be_clean, 30);
   EXPECT_GE(unflagged, must_be_clean);
   EXPECT_GE(coarse, 20) << "after each jump, the clock starts over";
+}
+
+// Frames that pass their CRC but carry a wrong value: the CRC is recomputed after the damage, as
+// a corruption that the 32-bit CRC misses would leave it. Each damaged INSPVAX is the first
+// solution after an exposure's mid-time, so that the exposure is interpolated across the hole it
+// leaves. Offsets: the long header's week at 14 (ushort); INSPVAX's latitude at body + 8 and
+// pitch at body + 68 (doubles; docs/protocols.md).
+void damage_inspvax(StreamChunk& chunk, std::size_t offset, double delta) {
+  ASSERT_EQ(chunk.message_id, novatel::id::kInspvax);
+  std::vector<std::uint8_t>& b = chunk.bytes;
+  ASSERT_GE(b.size(), offset + 8 + 4);
+  double value = 0.0;
+  std::memcpy(&value, &b[offset], 8);
+  value += delta;
+  std::memcpy(&b[offset], &value, 8);
+}
+void damage_week(StreamChunk& chunk, int weeks) {
+  std::vector<std::uint8_t>& b = chunk.bytes;
+  std::uint16_t week = 0;
+  std::memcpy(&week, &b[14], 2);
+  week = static_cast<std::uint16_t>(week + weeks);
+  std::memcpy(&b[14], &week, 2);
+}
+void fix_crc(StreamChunk& chunk) {
+  std::vector<std::uint8_t>& b = chunk.bytes;
+  const std::uint32_t crc = novatel::crc32(b.data(), b.size() - 4);
+  std::memcpy(&b[b.size() - 4], &crc, 4);
+}
+
+TEST(PipelineCorruption, SolutionsThatPassTheirCrcWithWrongValuesChangeNoPose) {
+  const Flight flight(flight_plan());
+  const StreamPlan plan = stream_plan(StreamProtocol::kNovatel, true, 80.0);
+  SimulatedStreams streams = simulate_streams(flight, plan);
+  const firmware::PipelineConfig config = config_for(flight, plan);
+  // The first INSPVAX after the mid-exposure time of pulse `p`.
+  const auto after_pulse = [&](std::size_t p) -> StreamChunk& {
+    for (StreamChunk& c : streams.chunks) {
+      if (c.message_id == novatel::id::kInspvax && c.t_valid > streams.pulses[p].t_mid) return c;
+    }
+    ADD_FAILURE() << "no solution after pulse " << p;
+    return streams.chunks.front();
+  };
+  ASSERT_GE(streams.pulses.size(), 30u);
+  constexpr std::size_t kBody = 28;
+  const std::size_t latitude_at = 3, pitch_at = 9, week_ahead_at = 15, week_back_at = 21;
+  damage_inspvax(after_pulse(latitude_at), kBody + 8, 0.6);  // 66.7 km north, status good
+  fix_crc(after_pulse(latitude_at));
+  damage_inspvax(after_pulse(pitch_at), kBody + 68, 1.0);  // 1 deg of pitch: 5.8 mm at the lens
+  fix_crc(after_pulse(pitch_at));
+  damage_week(after_pulse(week_ahead_at), 1);
+  fix_crc(after_pulse(week_ahead_at));
+  damage_week(after_pulse(week_back_at), -1);
+  fix_crc(after_pulse(week_back_at));
+
+  auto pipeline = std::make_unique<firmware::Pipeline>();
+  const RowSink sink = run(streams, config, *pipeline);
+  ASSERT_EQ(sink.records.size(), streams.pulses.size());
+  const firmware::PipelineCounters& n = pipeline->counters();
+  EXPECT_EQ(n.nav_implausible, 2u);
+  EXPECT_EQ(n.nav_jumps_confirmed, 0u);
+  EXPECT_EQ(n.nav_records_off_time_line, 2u);
+  EXPECT_EQ(n.receiver_time_jumps_back, 0u) << "a corrupted week is not a jump";
+  EXPECT_EQ(n.receiver_time_jumps_forward, 0u);
+  EXPECT_EQ(pipeline->georeferencer().history().counters().time_jumps_back, 0u);
+  double worst_p = 0.0, worst_a = 0.0;
+  for (std::size_t i = 0; i < sink.records.size(); ++i) {
+    const core::EoRecord& eo = sink.records[i];
+    ASSERT_TRUE(eo.has_pose()) << i;
+    const bool damaged =
+        i == latitude_at || i == pitch_at || i == week_ahead_at || i == week_back_at;
+    EXPECT_EQ(eo.flags, damaged ? core::eo_flag::kNavImplausible : 0u) << i;
+    const TrueCamera camera = true_camera(flight, streams.pulses[i], config);
+    worst_p = std::max(worst_p, (eo.p_c_L - camera.p_c_L).norm());
+    worst_a = std::max(worst_a, core::rotation_angle_between(eo.R_L_c, camera.R_L_c));
+  }
+  // As the clean stream: interpolated over 10 ms instead of 5 ms where a solution was refused,
+  // which the Hermite curve spans to well under a millimetre at 70 m/s in a turn.
+  EXPECT_LT(worst_p, 1e-3);
+  EXPECT_LT(core::rad_to_mgon(worst_a), 0.1);
+  std::printf(
+      "4 damaged solutions: worst camera %.4f mm, %.4f mgon; counters %llu implausible, "
+      "%llu off the time line\n",
+      worst_p * 1e3, core::rad_to_mgon(worst_a), static_cast<unsigned long long>(n.nav_implausible),
+      static_cast<unsigned long long>(n.nav_records_off_time_line));
 }
 
 INSTANTIATE_TEST_SUITE_P(Protocols, PipelineTimeJumps,

@@ -2,8 +2,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <memory>
 #include <optional>
 #include <string>
@@ -12,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/capture_file.hpp"
+#include "georef/cli_errors.hpp"
 #include "georef/core/gps_week.hpp"
 #include "georef/core/units.hpp"
 #include "georef/firmware/calibration_file.hpp"
@@ -20,6 +19,7 @@
 #include "georef/firmware/eo_jsonl.hpp"
 #include "georef/firmware/pipeline.hpp"
 #include "georef/firmware/recording_replay.hpp"
+#include "georef/host/project/atomic_write.hpp"
 #include "georef/host/project/csv_table.hpp"
 #include "georef/recorded_setup.hpp"
 
@@ -48,18 +48,24 @@ struct Failure : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Writes rows as they come; the file is renamed into place at the end (never a half EO log under
-// the final name).
+// A bad option (exit 2), as opposed to bad input (exit 1).
+struct UsageError : Failure {
+  using Failure::Failure;
+};
+
+// Rows into the atomic file as they come: the EO log appears under its name complete, and only
+// when the replay succeeded (an earlier log there is kept otherwise).
 struct CsvSink : core::EoSink {
-  std::FILE* file = nullptr;
+  explicit CsvSink(host::project::AtomicFile& f) : file(f) {}
+  host::project::AtomicFile& file;
   bool json_lines = false;  // the recorded daemon wrote JSON lines: so does its replay
   std::uint64_t records = 0, posed = 0, flagged = 0;
   void on_eo(const core::EoRecord& r) override {
     char row[4096];
     const std::size_t n = json_lines ? firmware::format_eo_json_line(r, row, sizeof row)
                                      : firmware::format_eo_csv_row(r, row, sizeof row);
-    std::fwrite(row, 1, n, file);
-    std::fputc('\n', file);
+    std::fwrite(row, 1, n, file.file());
+    std::fputc('\n', file.file());
     ++records;
     posed += r.has_pose() ? 1 : 0;
     flagged += r.flags != 0 ? 1 : 0;
@@ -87,26 +93,41 @@ std::vector<core::GpsTime> read_events(const std::string& path) {
   return out;
 }
 
-int finish_replay(const ReplayOptions& o, CsvSink& sink, const std::filesystem::path& tmp,
-                  const std::filesystem::path& out, const firmware::Pipeline& pipeline) {
-  const bool write_ok = std::fflush(sink.file) == 0 && std::ferror(sink.file) == 0;
-  std::fclose(sink.file);
-  if (!write_ok) {
-    std::filesystem::remove(tmp);
-    throw Failure(tmp.string() + ": write failed");
-  }
-  std::filesystem::rename(tmp, out);
+// A replay with no EO record has nothing to hand on: exit 3 with one line, and the file under
+// --out (an earlier EO log) is left as it was. Otherwise the log is committed and summarised.
+int finish_replay(const ReplayOptions& o, CsvSink& sink, const firmware::Pipeline& pipeline) {
   const auto& c = pipeline.counters();
+  const auto n = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
+  if (sink.records == 0) {
+    std::fprintf(stderr,
+                 "georef replay: %s: no EO record (%llu bytes, %llu navigation samples, %llu "
+                 "marks); %s not written\n",
+                 o.capture.c_str(), n(c.bytes), n(c.nav_samples), n(c.marks), o.out.c_str());
+    return 3;
+  }
+  sink.file.commit();
+  std::fprintf(stderr,
+               "replayed %s: %llu bytes, %llu navigation samples (%llu rejected, %llu "
+               "implausible, %llu records off the time line), %llu marks\n"
+               "  -> %llu EO records, %llu with pose, %llu flagged -> %s\n",
+               o.capture.c_str(), n(c.bytes), n(c.nav_samples), n(c.nav_rejected),
+               n(c.nav_implausible), n(c.nav_records_off_time_line), n(c.marks),
+               n(sink.records), n(sink.posed), n(sink.flagged), o.out.c_str());
+  return 0;
+}
+
+// What a damaged recording lost, in one line (the replay goes on with what is valid).
+void warn_if_damaged(const std::string& path, const firmware::rec::ReadReport& r) {
+  if (r.clean()) return;
+  const auto n = [](std::uint64_t v) { return static_cast<unsigned long long>(v); };
   std::fprintf(
       stderr,
-      "replayed %s: %llu bytes, %llu navigation samples (%llu rejected), %llu marks\n"
-      "  -> %llu EO records, %llu with pose, %llu flagged -> %s\n",
-      o.capture.c_str(), static_cast<unsigned long long>(c.bytes),
-      static_cast<unsigned long long>(c.nav_samples),
-      static_cast<unsigned long long>(c.nav_rejected), static_cast<unsigned long long>(c.marks),
-      static_cast<unsigned long long>(sink.records), static_cast<unsigned long long>(sink.posed),
-      static_cast<unsigned long long>(sink.flagged), out.string().c_str());
-  return sink.records == 0 ? 3 : 0;
+      "georef replay: warning: %s: damaged%s: %llu damaged regions (%llu bytes), torn "
+      "tail %llu bytes, %llu incomplete records; the %llu valid records replayed\n",
+      path.c_str(),
+      r.regions.empty() ? "" : (" from byte " + std::to_string(r.regions.front().offset)).c_str(),
+      n(r.damaged_regions), n(r.damaged_bytes), n(r.tail_torn ? r.tail_bytes : 0),
+      n(r.incomplete_records), n(r.records));
 }
 
 int run_replay(const ReplayOptions& o) {
@@ -117,17 +138,20 @@ int run_replay(const ReplayOptions& o) {
   if (recording && o.origin.empty()) recorded = recorded_daemon_config(o.capture);
   const bool use_recorded = recorded.has_value();
   if (!use_recorded && o.origin.empty()) {
-    throw Failure("--origin LAT,LON is needed (" +
-                  std::string(recording ? "the recording holds no georefd configuration"
-                                        : "a capture holds no configuration") +
-                  ")");
+    throw UsageError("--origin LAT,LON is needed (" +
+                     std::string(recording ? "the recording holds no georefd configuration"
+                                           : "a capture holds no configuration") +
+                     ")");
+  }
+  if (o.port < 0 || o.port > 65535) {
+    throw UsageError("--port " + std::to_string(o.port) + ": expected 0..65535");
   }
   if (!core::decode::parse_protocol_selection(o.protocol, config.protocol)) {
-    throw Failure("--protocol '" + o.protocol + "': expected one of " +
-                  core::decode::protocol_selection_names());
+    throw UsageError("--protocol '" + o.protocol + "': expected one of " +
+                     core::decode::protocol_selection_names());
   }
   if (!use_recorded) {
-    if (o.origin.size() != 2) throw Failure("--origin: expected LAT,LON in degrees");
+    if (o.origin.size() != 2) throw UsageError("--origin: expected LAT,LON in degrees");
     config.georeferencer.origin_lat_rad = core::deg_to_rad(o.origin[0]);
     config.georeferencer.origin_lon_rad = core::deg_to_rad(o.origin[1]);
   }
@@ -151,35 +175,35 @@ int run_replay(const ReplayOptions& o) {
   Capture capture;
   if (!recording) {
     capture = read_capture(o.capture, static_cast<std::uint16_t>(o.port));
+    // A damaged capture is replayed up to the damage, as a damaged recording is.
+    if (capture.damage) {
+      std::fprintf(stderr, "georef replay: warning: %s: %s\n", o.capture.c_str(),
+                   describe_damage(*capture.damage).c_str());
+    }
     // A plain file has no arrival times; a pcap's are the packets' capture times.
     config.arrival_times_known = capture.kind != Capture::Kind::kRaw;
   }
 
-  const std::filesystem::path out = o.out;
-  const std::filesystem::path tmp = out.string() + ".tmp";
-  CsvSink sink;
-  sink.file = std::fopen(tmp.c_str(), "wb");
-  if (sink.file == nullptr) throw Failure(tmp.string() + ": cannot open for writing");
+  host::project::AtomicFile file(o.out);
+  CsvSink sink(file);
   sink.json_lines = json_lines;
-  if (!json_lines) std::fprintf(sink.file, "%s\n", firmware::eo_csv_header());
+  if (!json_lines) std::fprintf(file.file(), "%s\n", firmware::eo_csv_header());
 
   auto pipeline = std::make_unique<firmware::Pipeline>();
   if (const core::ConfigCheck c = pipeline->configure(config, sink); !c.ok()) {
-    std::fclose(sink.file);
-    std::filesystem::remove(tmp);
-    throw Failure(std::string(c.field) + ": expected " + c.expected);
+    const std::string what = std::string(c.field) + ": expected " + c.expected;
+    // The options are the user's to fix; a recorded configuration is the input's.
+    if (use_recorded) throw Failure(o.capture + ": recorded configuration: " + what);
+    throw UsageError(what);
   }
   if (recording) {
     // A georefd recording: bytes and edges with their host times, camera line 0 and PPS line 1.
     firmware::rec::RecordingReader reader;
     std::string error;
-    if (!reader.open(o.capture, &error)) {
-      std::fclose(sink.file);
-      std::filesystem::remove(tmp);
-      throw Failure(o.capture + ": " + error);
-    }
+    if (!reader.open(o.capture, &error)) throw Failure(o.capture + ": " + error);
     firmware::replay_recording(reader, *pipeline, lines);
-    return finish_replay(o, sink, tmp, out, *pipeline);
+    warn_if_damaged(o.capture, reader.report());
+    return finish_replay(o, sink, *pipeline);
   }
   std::size_t next_event = 0;
   // A capture has no host times: events from the CSV (GPS time) go in as receiver marks once the
@@ -201,7 +225,7 @@ int run_replay(const ReplayOptions& o) {
   }
   push_due_events(true);
   pipeline->finish();
-  return finish_replay(o, sink, tmp, out, *pipeline);
+  return finish_replay(o, sink, *pipeline);
 }
 
 }  // namespace
@@ -213,10 +237,8 @@ void add_replay_command(CLI::App& app) {
       "Run a georefd recording (.grec: bytes, camera and PPS edges with host times) or a receiver "
       "capture (raw bytes or pcap/pcapng) through the on-board pipeline and write "
       "the EO log. Events: the stream's event marks, or --events CSV (gps_week,time_s of each "
-      "pulse). Exit 3 if no EO record was produced.");
-  cmd->add_option("capture", options->capture, "capture file")
-      ->required()
-      ->check(CLI::ExistingFile);
+      "pulse). Exit 0 ok, 1 bad input or write error, 2 usage, 3 no EO record (nothing written).");
+  cmd->add_option("capture", options->capture, "capture file")->required()->check(input_file());
   cmd->add_option("--origin", options->origin,
                   "local frame origin LAT,LON (deg); a georefd recording without it is replayed "
                   "with the configuration and calibration it recorded")
@@ -224,9 +246,9 @@ void add_replay_command(CLI::App& app) {
       ->expected(2);
   cmd->add_option("--calibration", options->calibration,
                   "calibration.json (boresight_opk_deg, lever_arm_m); default: (180,0,180), 0")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   cmd->add_option("--events", options->events, "CSV of event times (gps_week, time_s)")
-      ->check(CLI::ExistingFile);
+      ->check(input_file());
   cmd->add_option("--protocol,-p", options->protocol,
                   std::string("protocol: ") + core::decode::protocol_selection_names())
       ->capture_default_str();
@@ -248,6 +270,9 @@ void add_replay_command(CLI::App& app) {
     int code = 0;
     try {
       code = run_replay(*options);
+    } catch (const UsageError& e) {
+      std::fprintf(stderr, "georef replay: %s\n", e.what());
+      code = 2;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "georef replay: %s\n", e.what());
       code = 1;

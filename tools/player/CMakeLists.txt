@@ -10,6 +10,6 @@ target_link_libraries(georef-simstream PRIVATE georef_player CLI11::CLI11)
 georef_warnings(georef-simstream)
 
 add_executable(georef-play play_main.cpp)
-target_link_libraries(georef-play PRIVATE georef_recorder georef_tools_common CLI11::CLI11
+target_link_libraries(georef-play PRIVATE georef_recorder georef_tools_common georef_hal CLI11::CLI11
                                           nlohmann_json::nlohmann_json)
 georef_warnings(georef-play)

@@ -34,6 +34,7 @@
 #include "common/capture_file.hpp"
 #include "georef/firmware/recording_format.hpp"
 #include "georef/firmware/recording_reader.hpp"
+#include "georef/hal/clock.hpp"
 
 namespace {
 
@@ -55,18 +56,12 @@ std::string errno_text(const std::string& what) {
   return what + ": " + std::strerror(errno);
 }
 
-std::int64_t mono_now() {
-  timespec ts{};
-  ::clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * kNsPerS + ts.tv_nsec;
-}
-
 // Sleeps until CLOCK_MONOTONIC reaches `t` (TIMER_ABSTIME), in slices of at most 50 ms so that a
 // signal arriving just before a sleep cannot delay the stop. False if stopped.
 bool sleep_until(std::int64_t t) {
   for (;;) {
     if (g_stop != 0) return false;
-    const std::int64_t now = mono_now();
+    const std::int64_t now = georef::hal::monotonic_ns();
     if (now >= t) return true;
     const std::int64_t target = std::min(t, now + 50 * kNsPerMs);
     timespec ts{};
@@ -187,6 +182,8 @@ Input load(const Options& o) {
     } catch (const georef::tools::CaptureError& e) {
       throw Failure(o.input + ": " + e.what());
     }
+    // A damaged pcap/pcapng plays up to the damage, as a damaged recording plays what is valid.
+    if (cap.damage) in.damage = georef::tools::describe_damage(*cap.damage);
     if (cap.kind == georef::tools::Capture::Kind::kRaw) {
       // A plain byte file: paced at the baud rate, 10 bits per byte (8N1), in pieces of about
       // 1 ms of line time; each piece is written when its last byte would have arrived.
@@ -226,7 +223,7 @@ enum class WriteResult { kWritten, kOverrun, kNoReader, kStopped };
 WriteResult write_chunk(int fd, const std::uint8_t* data, std::size_t n, std::int64_t max_block_ns,
                         bool& overrun, std::size_t& written) {
   written = 0;
-  const std::int64_t deadline = mono_now() + (overrun ? 0 : max_block_ns);
+  const std::int64_t deadline = georef::hal::monotonic_ns() + (overrun ? 0 : max_block_ns);
   while (written < n) {
     const ssize_t w = ::write(fd, data + written, n - written);
     if (w > 0) {
@@ -238,7 +235,7 @@ WriteResult write_chunk(int fd, const std::uint8_t* data, std::size_t n, std::in
       continue;
     }
     if (w < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
-      const std::int64_t now = mono_now();
+      const std::int64_t now = georef::hal::monotonic_ns();
       if (now >= deadline) {
         overrun = true;
         return WriteResult::kOverrun;
@@ -630,7 +627,7 @@ int play(const Options& o) {
   };
   auto out_fd = [&]() { return pty ? pty->fd() : serial_fd; };
 
-  const std::int64_t start = mono_now() + std::llround(o.start_delay_ms * 1e6);
+  const std::int64_t start = georef::hal::monotonic_ns() + std::llround(o.start_delay_ms * 1e6);
   auto mono_of = [&](std::int64_t t) -> std::int64_t {
     return start + std::llround(static_cast<double>(t - t0) / o.speed);
   };
@@ -655,7 +652,7 @@ int play(const Options& o) {
     }
     std::size_t written = 0;
     const WriteResult r = write_chunk(fd, data, n, max_block, overrun, written);
-    byte_late.add(mono_now() - scheduled);
+    byte_late.add(georef::hal::monotonic_ns() - scheduled);
     bytes_written += written;
     if (r == WriteResult::kOverrun) {
       ++overrun_chunks;
@@ -695,7 +692,7 @@ int play(const Options& o) {
                                     static_cast<unsigned>(e.line), e.rising ? "rise" : "fall",
                                     mono_of(e.t_edge));
         const ssize_t w = ::write(edge_fd_for(e.line), line, static_cast<std::size_t>(n));
-        edge_late.add(mono_now() - scheduled);
+        edge_late.add(georef::hal::monotonic_ns() - scheduled);
         if (w == n) {
           ++edges_written;
           injected_edges += e.injected ? 1 : 0;
@@ -713,7 +710,7 @@ int play(const Options& o) {
           serial_fd = -1;
         }
         unplugged = true;
-        hangup_mono = mono_now();
+        hangup_mono = georef::hal::monotonic_ns();
         std::printf("georef-play: unplugged at mono_ns=%" PRId64 "\n", hangup_mono);
         std::fflush(stdout);
         break;
@@ -726,20 +723,21 @@ int play(const Options& o) {
           serial_fd = open_fifo(o.fifo, o.wait_reader);
         }
         unplugged = false;
-        replug_mono = mono_now();
+        replug_mono = georef::hal::monotonic_ns();
         std::fflush(stdout);
         break;
     }
   }
   // The end: let the reader drain the pty (a hang-up discards what it has not read), then hold.
   if (pty && g_stop == 0) {
-    const std::int64_t drain_end = mono_now() + std::llround(o.drain_ms * 1e6);
-    while (g_stop == 0 && pty->unread() > 0 && mono_now() < drain_end)
-      sleep_until(mono_now() + kNsPerMs);
+    const std::int64_t drain_end = georef::hal::monotonic_ns() + std::llround(o.drain_ms * 1e6);
+    while (g_stop == 0 && pty->unread() > 0 && georef::hal::monotonic_ns() < drain_end)
+      sleep_until(georef::hal::monotonic_ns() + kNsPerMs);
   }
-  if (g_stop == 0 && o.hold_ms > 0) sleep_until(mono_now() + std::llround(o.hold_ms * 1e6));
+  if (g_stop == 0 && o.hold_ms > 0)
+    sleep_until(georef::hal::monotonic_ns() + std::llround(o.hold_ms * 1e6));
   const std::int64_t unread_at_end = pty ? pty->take_unread() : -1;
-  const std::int64_t end = mono_now();
+  const std::int64_t end = georef::hal::monotonic_ns();
   cleanup();
 
   if (o.unplug_at) {

@@ -33,4 +33,10 @@ inline constexpr std::size_t kDecoderFrameBytes = 4096;
 /// is rejected and counted, so that the queue stays in time order.
 inline constexpr std::size_t kEdgeQueueEvents = 64;
 
+/// Records of one epoch held off the receiver's time line until the next epoch confirms or
+/// refutes a jump (decode::TimeLineGate): 32, where an NMEA epoch has about ten timed sentences
+/// and the binary protocols two to four messages. Beyond it the epoch's further records are
+/// dropped and counted.
+inline constexpr std::size_t kHeldRecords = 32;
+
 }  // namespace georef::core::capacity

@@ -39,7 +39,10 @@ inline constexpr std::uint32_t kLate = 1u << 8;    ///< its time had already lef
 inline constexpr std::uint32_t kForced = 1u << 9;  ///< resolved before bracketed (wait, flush)
 inline constexpr std::uint32_t kQueueOverflow = 1u << 10;    ///< resolved early: queue was full
 inline constexpr std::uint32_t kGridOutOfDomain = 1u << 11;  ///< grid requested, point outside
-inline constexpr int kCount = 12;
+/// Interpolated across a break the plausibility gate found: a solution it refused lay between
+/// the bracketing samples, or the track jumped there (NavPlausibilityGate).
+inline constexpr std::uint32_t kNavImplausible = 1u << 12;
+inline constexpr int kCount = 13;
 /// Short lower-case names, index = bit number ("gap", "extrapolated", ...).
 const char* name(int bit);
 }  // namespace eo_flag

@@ -90,7 +90,10 @@ class Georeferencer {
   /// than max_gap_ns older than the newest is a jump of the receiver's time back: the waiting
   /// events are resolved first (`forced`, with what the history has) and the history starts over
   /// (NavHistory::Counters::time_jumps_back).
-  NavPushResult push_nav(const NavSample& sample);
+  /// `follows_break`: the plausibility gate refused a solution between this one and the previous
+  /// (or the track jumped here); exposures interpolated in the bracket are flagged
+  /// nav-implausible.
+  NavPushResult push_nav(const NavSample& sample, bool follows_break = false);
   /// A PPS edge at host time t_mono_ns, known to mark GPS second `gps_second`.
   PpsResult push_pps(std::int64_t t_mono_ns, GpsTime gps_second);
   /// A camera pulse edge at host time t_mono_ns (CLOCK_MONOTONIC).

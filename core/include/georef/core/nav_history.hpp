@@ -50,6 +50,8 @@ struct NavSolutionEcef {
   NavStatus status = NavStatus::kInvalid;                   ///< the worse of the bracketing samples
   bool has_sigmas = false;
   NavSigmas sigmas;  ///< linear in time between the bracketing samples
+  /// The bracket spans a break the plausibility gate found (NavHistory::push's follows_break).
+  bool across_break = false;
 };
 
 struct InterpolationResult {
@@ -92,7 +94,10 @@ class NavHistory {
   ConfigCheck configure(const InterpolationLimits& limits);
 
   /// Converts the sample to G and appends it; when full, the oldest sample is overwritten.
-  NavPushResult push(const NavSample& sample);
+  /// `follows_break`: the bracket between the previous sample and this one is not to be trusted
+  /// (the plausibility gate refused a solution in it, or the track jumped): an interpolation in
+  /// it says so (NavSolutionEcef::across_break).
+  NavPushResult push(const NavSample& sample, bool follows_break = false);
 
   /// The solution at t_gps. Never allocates; O(log n).
   [[nodiscard]] InterpolationResult at(GpsTime t_gps) const;
@@ -104,6 +109,9 @@ class NavHistory {
   [[nodiscard]] bool jumps_back(GpsTime t) const {
     return size_ > 0 && newest_time() - t > limits_.max_gap_ns;
   }
+  /// Whether samples of the current time line have been overwritten (since the last clear():
+  /// a jump back starts a new line, whose beginning nothing has evicted).
+  [[nodiscard]] bool has_evicted() const { return evicted_since_clear_; }
   [[nodiscard]] GpsTime oldest_time() const;
   [[nodiscard]] GpsTime newest_time() const;
   [[nodiscard]] const Counters& counters() const { return counters_; }
@@ -119,6 +127,7 @@ class NavHistory {
     NavSigmas sigmas;
     NavStatus status;
     bool has_sigmas;
+    bool follows_break;
   };
 
   [[nodiscard]] const Entry& entry(std::size_t age_index) const;  // 0 = oldest
@@ -131,6 +140,7 @@ class NavHistory {
   std::array<Entry, kCapacity> ring_{};
   std::size_t head_ = 0;  // index of the oldest entry
   std::size_t size_ = 0;
+  bool evicted_since_clear_ = false;
   Counters counters_;
 };
 

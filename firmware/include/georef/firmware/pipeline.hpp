@@ -11,7 +11,9 @@
 
 #include "georef/core/decode/decoder_set.hpp"
 #include "georef/core/decode/nav_assembler.hpp"
+#include "georef/core/decode/time_line_gate.hpp"
 #include "georef/core/georeferencer.hpp"
+#include "georef/core/nav_plausibility.hpp"
 
 namespace georef::firmware {
 
@@ -19,6 +21,9 @@ struct PipelineConfig {
   core::decode::ProtocolSelection protocol = core::decode::ProtocolSelection::kAuto;
   core::decode::NavAssemblerConfig assembler;
   core::GeoreferencerConfig georeferencer;
+  /// What a solution may do between two epochs (core/nav_plausibility.hpp): beyond it a solution
+  /// is held, and refused unless the next confirms it.
+  core::PlausibilityLimits plausibility;
   /// Where camera events come from: the receiver's event marks (MARKxTIME, Group 5/6, TIM-TM2)
   /// or the host's camera edges (GPIO, through the clock model). One source: the other is
   /// counted and ignored, so that a camera wired to both never gives two EO per exposure.
@@ -45,10 +50,18 @@ struct PipelineCounters {
   std::uint64_t marks_without_time = 0;
   std::uint64_t nav_samples = 0;
   std::uint64_t nav_rejected = 0;  ///< samples the history refused (out of order, invalid)
+  /// Samples the plausibility gate refused (a jump of position, velocity or attitude beyond
+  /// PipelineConfig::plausibility that the next solution did not continue), and jumps it
+  /// confirmed (released, the bracket before them flagged nav-implausible).
+  std::uint64_t nav_implausible = 0;
+  std::uint64_t nav_jumps_confirmed = 0;
+  /// Timed records off the receiver's time line that the next epoch did not continue (a
+  /// corrupted week or second): dropped (core/decode/time_line_gate.hpp).
+  std::uint64_t nav_records_off_time_line = 0;
   std::uint64_t time_fixes = 0;
-  /// Jumps of the receiver's time (Pipeline::on_nav_record): back by more than max_gap (the
-  /// assembler's and the history's rule), forward by more than the host time since the previous
-  /// solution plus max_nav_latency + 500 ms (a gap in the stream is not a jump).
+  /// Jumps of the receiver's time, confirmed by the epoch after them: back by more than max_gap
+  /// (the assembler's and the history's rule), forward by more than the host time since the
+  /// previous solution plus max_nav_latency + 500 ms (a gap in the stream is not a jump).
   std::uint64_t receiver_time_jumps_back = 0;
   std::uint64_t receiver_time_jumps_forward = 0;
   /// The newest accepted solution's status and time (for status lines); kInvalid before any.
@@ -96,17 +109,23 @@ class Pipeline {
  private:
   class Records;  // the decoders' sink
   class Samples;  // the assembler's sink
+  class OnLine;   // the time-line gate's sink
 
   void on_nav_record(const core::decode::NavRecord& record);
+  void on_gated_record(const core::decode::NavRecord& record, std::int64_t t_arrival_mono_ns,
+                       bool starts_new_line);
   void on_mark(const core::decode::EventMark& mark);
   void on_time(const core::decode::TimeFix& fix);
 
   PipelineConfig config_;
   std::unique_ptr<core::decode::DecoderSet> decoders_;
   std::unique_ptr<core::Georeferencer> georef_;
+  core::decode::TimeLineGate time_line_;
   core::decode::NavAssembler assembler_;
+  core::NavPlausibilityGate plausibility_;
   std::unique_ptr<Records> records_;
   std::unique_ptr<Samples> samples_;
+  std::unique_ptr<OnLine> on_line_;
   PipelineCounters counters_;
   // The newest navigation time and when its bytes arrived: pairs PPS edges with GPS seconds and
   // tells the timer the receiver's time. It follows the receiver's time when that jumps back.
@@ -114,6 +133,9 @@ class Pipeline {
   core::GpsTime last_nav_gps_;
   std::int64_t last_nav_arrival_mono_ns_ = 0;
   std::int64_t current_chunk_mono_ns_ = 0;
+  // An epoch the time-line gate dropped: the first sample after hole_after_ follows a break.
+  bool hole_pending_ = false;
+  core::GpsTime hole_after_;
 };
 
 }  // namespace georef::firmware
