@@ -3,10 +3,10 @@
 
 Each entry of tests/mutation/mutations.toml names a file, an exact text that occurs once in it, its
 replacement (the fault), the test programs to build and a ctest regular expression. For each, the
-script copies the tracked sources into a scratch tree (the working tree is never touched), applies
-the fault, rebuilds the named targets and runs the tests: a failure is "caught", a pass
-"survived" (unless the entry says why it is equivalent), a build error "stillborn" (the fault does
-not compile: not counted). docs/mutation-testing.md describes the list and the last results.
+script builds the committed tree (HEAD, extracted into a scratch folder: the working tree is
+never touched), applies the fault, rebuilds the named targets and runs the tests: a failure is
+"caught", a pass "survived" (unless the entry says why it is equivalent), a build error
+"stillborn" (the fault does not compile: not counted). docs/mutation-testing.md describes the list and the last results.
 
 Usage:
   scripts/mutate.py                       # every mutation, report and score
@@ -66,25 +66,35 @@ def check(mutations, root):
     return bad
 
 
-def tracked_files():
-    out = subprocess.run(["git", "-C", str(ROOT), "ls-files", "-z"], check=True,
-                         capture_output=True).stdout
-    return [p for p in out.decode().split("\0") if p]
+def export_head(into):
+    """The committed tree (HEAD), extracted afresh into `into`: what is tested is what landed,
+    not whatever the working tree holds at the moment."""
+    if into.exists():
+        shutil.rmtree(into)
+    into.mkdir(parents=True)
+    archive = subprocess.run(["git", "-C", str(ROOT), "archive", "--format=tar", "HEAD"],
+                             check=True, capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(into)], input=archive, check=True)
 
 
-def sync_tree(scratch):
-    """Copies the working tree's tracked files (as they are now, edits included) to `scratch`,
-    rewriting only files that differ, so that the scratch build stays incremental."""
-    for rel in tracked_files():
-        src = ROOT / rel
+def sync_tree(source, scratch):
+    """Copies `source` to `scratch`, rewriting only files that differ (so that the scratch
+    build stays incremental) and removing files that are gone."""
+    wanted = set()
+    for src in source.rglob("*"):
         if not src.is_file():
             continue
+        rel = src.relative_to(source)
+        wanted.add(rel)
         dst = scratch / rel
         if dst.is_file() and dst.stat().st_size == src.stat().st_size and \
                 dst.read_bytes() == src.read_bytes():
             continue
         dst.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(src, dst)
+    for dst in list(scratch.rglob("*")):
+        if dst.is_file() and dst.relative_to(scratch) not in wanted:
+            dst.unlink()
 
 
 def run(cmd, log, cwd, timeout_s):
@@ -126,7 +136,11 @@ def main():
     log = args.scratch / "mutate.log"
     src.mkdir(parents=True, exist_ok=True)
     log.write_text("")
-    sync_tree(src)
+    export_head(args.scratch / "head")
+    sync_tree(args.scratch / "head", src)
+    mutations_root = args.scratch / "head"
+    if check(mutations, mutations_root):  # the list against HEAD too
+        return 1
     env_note = "CCACHE_DIR" in os.environ
     print(f"scratch tree {src} (log {log}){'' if env_note else '; no CCACHE_DIR set'}")
     configure = ["cmake", "--preset", "debug", "-B", str(build)]
