@@ -52,8 +52,10 @@ file(GLOB GEOREF_FIRMWARE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fi
 foreach(source IN LISTS GEOREF_FIRMWARE_TESTS)
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE georef_eo_io georef_recorder GTest::gtest GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE georef_eo_io georef_recorder georef_pipeline GTest::gtest
+                                        GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/firmware/src)  # internals
+  target_compile_definitions(${name} PRIVATE GEOREF_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   georef_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS firmware)
 endforeach()

@@ -130,8 +130,7 @@ ConfigCheck ClockModel::configure(const ClockModelConfig& config) {
 }
 
 void ClockModel::reset() {
-  head_ = 0;
-  count_ = 0;
+  window_.clear();
   fit_ = Fit{};
   candidate_count_ = 0;
   counters_ = Counters{};
@@ -139,28 +138,22 @@ void ClockModel::reset() {
 
 void ClockModel::forget_pairs() {
   GEOREF_EXPECTS(configured_);
-  head_ = 0;
-  count_ = 0;
+  window_.clear();
   fit_ = Fit{};
   candidate_count_ = 0;
   ++counters_.relabels;
 }
 
 const ClockModel::Pair& ClockModel::at(std::size_t i) const {
-  return window_[(head_ + i) % window_.size()];
+  return window_[i];
 }
 
 void ClockModel::push(const Pair& pair) {
-  if (count_ == config_.window_pairs) {
-    head_ = (head_ + 1) % window_.size();
-    --count_;
-  }
-  window_[(head_ + count_) % window_.size()] = pair;
-  ++count_;
+  window_.push_back_evicting(pair, config_.window_pairs);
 }
 
 void ClockModel::refit() {
-  const Pair& anchor = at(count_ - 1);
+  const Pair& anchor = at(window_.size() - 1);
   const double floor_ns = static_cast<double>(config_.jitter_floor_ns);
   Fit fit;
   fit.anchor_mono_ns = anchor.t_mono_ns;
@@ -170,7 +163,7 @@ void ClockModel::refit() {
   fit.sigma_ns = floor_ns;
   fit.scale_ns = floor_ns;
   fit.n = 1;
-  if (count_ == 1) {  // offset only: the anchor itself, drift assumed 0
+  if (window_.size() == 1) {  // offset only: the anchor itself, drift assumed 0
     fit_ = fit;
     return;
   }
@@ -178,35 +171,35 @@ void ClockModel::refit() {
   std::array<double, capacity::kClockWindowPairs> dx{};
   std::array<double, capacity::kClockWindowPairs> y{};
   std::array<bool, capacity::kClockWindowPairs> use{};
-  for (std::size_t i = 0; i < count_; ++i) {
+  for (std::size_t i = 0; i < window_.size(); ++i) {
     const std::int64_t d_mono = at(i).t_mono_ns - anchor.t_mono_ns;
     dx[i] = static_cast<double>(d_mono);
     y[i] = static_cast<double>((at(i).t_gps_ns - anchor.t_gps_ns) - d_mono);
     use[i] = true;
   }
-  Line line = fit_line(dx.data(), y.data(), use.data(), count_);
+  Line line = fit_line(dx.data(), y.data(), use.data(), window_.size());
   double scale = floor_ns;
   for (int iteration = 0; iteration < kMaxFitIterations; ++iteration) {
     // Robust scale: the median absolute residual of all pairs, so outliers cannot inflate it.
     std::array<double, capacity::kClockWindowPairs> abs_r{};
-    for (std::size_t i = 0; i < count_; ++i) {
+    for (std::size_t i = 0; i < window_.size(); ++i) {
       abs_r[i] = std::fabs(y[i] - (line.offset + line.drift * dx[i]));
     }
     std::array<double, capacity::kClockWindowPairs> sorted = abs_r;
-    const std::size_t mid = count_ / 2;
+    const std::size_t mid = window_.size() / 2;
     std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(mid),
-                     sorted.begin() + static_cast<std::ptrdiff_t>(count_));
+                     sorted.begin() + static_cast<std::ptrdiff_t>(window_.size()));
     scale = std::max(kMadToSigma * sorted[mid], floor_ns);
     const double threshold = config_.outlier_factor * scale;
     std::array<bool, capacity::kClockWindowPairs> next{};
     std::size_t kept = 0;
-    for (std::size_t i = 0; i < count_; ++i) {
+    for (std::size_t i = 0; i < window_.size(); ++i) {
       next[i] = abs_r[i] <= threshold;
       kept += next[i] ? 1 : 0;
     }
     if (kept < 2 || next == use) break;
     use = next;
-    line = fit_line(dx.data(), y.data(), use.data(), count_);
+    line = fit_line(dx.data(), y.data(), use.data(), window_.size());
   }
   const double max_drift = config_.max_drift_ppm * 1e-6;
   if (std::fabs(line.drift) > max_drift) {
@@ -216,7 +209,7 @@ void ClockModel::refit() {
     line.offset = mean_y - line.drift * line.mean_dx;
     ++counters_.drift_clamped;
   }
-  set_ssr(&line, dx.data(), y.data(), use.data(), count_);
+  set_ssr(&line, dx.data(), y.data(), use.data(), window_.size());
   fit.offset_ns = line.offset;
   fit.drift = line.drift;
   fit.n = line.n;
@@ -261,13 +254,13 @@ PpsResult ClockModel::add_pps(std::int64_t t_mono_ns, GpsTime gps_second) {
   GEOREF_EXPECTS(configured_);
   ++counters_.pps;
   const Pair pair{t_mono_ns, gps_second.ns};
-  if (count_ == 0) {
+  if (window_.size() == 0) {
     push(pair);
     refit();
     ++counters_.accepted;
     return PpsResult::kAccepted;
   }
-  const Pair& last = at(count_ - 1);
+  const Pair& last = at(window_.size() - 1);
   if (pair.t_mono_ns <= last.t_mono_ns || pair.t_gps_ns <= last.t_gps_ns) {
     return reject(pair, PpsResult::kRejectedOutOfOrder);
   }
@@ -303,10 +296,8 @@ PpsResult ClockModel::reject(const Pair& pair, PpsResult why) {
   }
   candidates_[candidate_count_++] = pair;
   if (candidate_count_ == config_.restart_after_rejections && candidates_agree()) {
-    std::copy(candidates_.begin(),
-              candidates_.begin() + static_cast<std::ptrdiff_t>(candidate_count_), window_.begin());
-    head_ = 0;
-    count_ = candidate_count_;
+    window_.clear();
+    for (std::size_t i = 0; i < candidate_count_; ++i) window_.push_back(candidates_[i]);
     candidate_count_ = 0;
     refit();
     ++counters_.restarts;

@@ -100,25 +100,15 @@ ConfigCheck Georeferencer::configure(const GeoreferencerConfig& config, EoSink& 
   sink_ = &sink;
   mid_offset_ns_ = config.camera_delay_ns + config.exposure_ns / 2;
   next_event_number_ = 1;
-  pending_head_ = 0;
-  pending_count_ = 0;
+  pending_.clear();
   counters_ = Counters{};
   configured_ = true;
   return ConfigCheck::valid();
 }
 
-Georeferencer::PendingEvent& Georeferencer::pending_at(std::size_t index) {
-  return pending_[(pending_head_ + index) % kQueueCapacity];
-}
-
 GpsTime Georeferencer::oldest_pending_mid() const {
-  GEOREF_EXPECTS(pending_count_ > 0);
-  return pending_[pending_head_].t_mid;
-}
-
-void Georeferencer::pop_front() {
-  pending_head_ = (pending_head_ + 1) % kQueueCapacity;
-  --pending_count_;
+  GEOREF_EXPECTS(!pending_.empty());
+  return pending_[0].t_mid;
 }
 
 NavPushResult Georeferencer::push_nav(const NavSample& sample, bool follows_break) {
@@ -188,42 +178,40 @@ EventResult Georeferencer::push_mark_without_time(EventSource source) {
 
 EventResult Georeferencer::accept(const PendingEvent& event) {
   ++counters_.events;
-  if (pending_count_ == 0 && !history_.empty() && event.t_mid <= history_.newest_time()) {
+  if (pending_.empty() && !history_.empty() && event.t_mid <= history_.newest_time()) {
     resolve(event, 0);
     return EventResult::kEmitted;
   }
-  if (pending_count_ == kQueueCapacity) {
+  if (pending_.full()) {
     ++counters_.queue_overflows;
     if (config_.queue_full_policy == QueueFullPolicy::kRejectNewest) {
       resolve(event, eo_flag::kForced | eo_flag::kQueueOverflow);
       return EventResult::kQueueOverflow;
     }
-    const PendingEvent oldest = pending_at(0);
-    pop_front();
+    PendingEvent oldest;
+    pending_.pop_front(oldest);
     resolve(oldest, eo_flag::kForced | eo_flag::kQueueOverflow);
-    pending_at(pending_count_) = event;
-    ++pending_count_;
+    pending_.push_back(event);
     emit_bracketed();
     return EventResult::kQueueOverflow;
   }
-  pending_at(pending_count_) = event;
-  ++pending_count_;
+  pending_.push_back(event);
   return EventResult::kQueued;
 }
 
 void Georeferencer::emit_bracketed() {
-  while (pending_count_ > 0 && !history_.empty() && pending_at(0).t_mid <= history_.newest_time()) {
-    const PendingEvent event = pending_at(0);
-    pop_front();
+  while (!pending_.empty() && !history_.empty() && pending_[0].t_mid <= history_.newest_time()) {
+    PendingEvent event;
+    pending_.pop_front(event);
     resolve(event, 0);
   }
 }
 
 void Georeferencer::advance_to(GpsTime now) {
   GEOREF_EXPECTS(configured_);
-  while (pending_count_ > 0 && now - pending_at(0).t_mid > config_.max_wait_ns) {
-    const PendingEvent event = pending_at(0);
-    pop_front();
+  while (!pending_.empty() && now - pending_[0].t_mid > config_.max_wait_ns) {
+    PendingEvent event;
+    pending_.pop_front(event);
     resolve(event, eo_flag::kForced);
   }
 }
@@ -240,9 +228,9 @@ void Georeferencer::flush() {
 }
 
 void Georeferencer::resolve_all_forced() {
-  while (pending_count_ > 0) {
-    const PendingEvent event = pending_at(0);
-    pop_front();
+  while (!pending_.empty()) {
+    PendingEvent event;
+    pending_.pop_front(event);
     resolve(event, eo_flag::kForced);
   }
 }

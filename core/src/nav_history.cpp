@@ -139,23 +139,22 @@ ConfigCheck NavHistory::configure(const InterpolationLimits& limits) {
 }
 
 void NavHistory::clear() {
-  head_ = 0;
-  size_ = 0;
+  ring_.clear();
   evicted_since_clear_ = false;
 }
 
 const NavHistory::Entry& NavHistory::entry(std::size_t age_index) const {
-  return ring_[(head_ + age_index) % kCapacity];
+  return ring_[age_index];
 }
 
 GpsTime NavHistory::oldest_time() const {
-  GEOREF_EXPECTS(size_ > 0);
+  GEOREF_EXPECTS(!ring_.empty());
   return entry(0).t_gps;
 }
 
 GpsTime NavHistory::newest_time() const {
-  GEOREF_EXPECTS(size_ > 0);
-  return entry(size_ - 1).t_gps;
+  GEOREF_EXPECTS(!ring_.empty());
+  return entry(ring_.size() - 1).t_gps;
 }
 
 NavPushResult NavHistory::push(const NavSample& sample, bool follows_break) {
@@ -164,7 +163,7 @@ NavPushResult NavHistory::push(const NavSample& sample, bool follows_break) {
     ++counters_.rejected_invalid;
     return NavPushResult::kRejectedInvalid;
   }
-  if (size_ > 0 && sample.t_gps <= newest_time()) {
+  if (!ring_.empty() && sample.t_gps <= newest_time()) {
     if (!jumps_back(sample.t_gps)) {
       ++counters_.rejected_out_of_order;
       return NavPushResult::kRejectedOutOfOrder;
@@ -185,14 +184,9 @@ NavPushResult NavHistory::push(const NavSample& sample, bool follows_break) {
   e.has_sigmas = sample.has_sigmas;
   e.follows_break = follows_break;
 
-  if (size_ == kCapacity) {
-    ring_[head_] = e;
-    head_ = (head_ + 1) % kCapacity;
+  if (ring_.push_back_evicting(e)) {
     ++counters_.evicted;
     evicted_since_clear_ = true;
-  } else {
-    ring_[(head_ + size_) % kCapacity] = e;
-    ++size_;
   }
   ++counters_.accepted;
   return NavPushResult::kAccepted;
@@ -253,14 +247,14 @@ NavSolutionEcef NavHistory::extrapolate(const Entry& edge, const Entry& neighbou
 InterpolationResult NavHistory::at(GpsTime t_gps) const {
   GEOREF_EXPECTS(configured_);
   InterpolationResult result;
-  if (size_ == 0) return result;  // kEmpty
+  if (ring_.empty()) return result;  // kEmpty
 
   const Entry& oldest = entry(0);
-  const Entry& newest = entry(size_ - 1);
+  const Entry& newest = entry(ring_.size() - 1);
   if (t_gps < oldest.t_gps || t_gps > newest.t_gps) {
     const bool before = t_gps < oldest.t_gps;
     const Entry& edge = before ? oldest : newest;
-    const Entry& neighbour = size_ > 1 ? entry(before ? 1 : size_ - 2) : edge;
+    const Entry& neighbour = ring_.size() > 1 ? entry(before ? 1 : ring_.size() - 2) : edge;
     result.outside_ns = before ? oldest.t_gps - t_gps : t_gps - newest.t_gps;
     if (result.outside_ns <= limits_.max_extrapolation_ns) {
       result.outcome = InterpolationOutcome::kExtrapolated;
@@ -271,14 +265,14 @@ InterpolationResult NavHistory::at(GpsTime t_gps) const {
     }
     return result;
   }
-  if (size_ == 1) {  // t equals the only sample's time
+  if (ring_.size() == 1) {  // t equals the only sample's time
     result.outcome = InterpolationOutcome::kInterpolated;
     result.solution = extrapolate(oldest, oldest, t_gps);
     return result;
   }
 
   // Largest index i with t_i <= t, limited to size-2 so that (i, i+1) is a pair.
-  std::size_t lo = 0, hi = size_ - 1;  // invariant: t_lo <= t, and t_hi > t or hi = size-1
+  std::size_t lo = 0, hi = ring_.size() - 1;  // invariant: t_lo <= t, and t_hi > t or hi = size-1
   while (hi - lo > 1) {
     const std::size_t mid = lo + (hi - lo) / 2;
     if (entry(mid).t_gps <= t_gps) {

@@ -23,6 +23,7 @@
 #include "georef/core/capacities.hpp"
 #include "georef/core/config_check.hpp"
 #include "georef/core/gps_time.hpp"
+#include "georef/core/ring.hpp"
 
 namespace georef::core {
 
@@ -122,7 +123,7 @@ class ClockModel {
 
   [[nodiscard]] const Counters& counters() const { return counters_; }
   /// Pairs in the window now, and how many of them the fit uses.
-  [[nodiscard]] std::size_t window_size() const { return count_; }
+  [[nodiscard]] std::size_t window_size() const { return window_.size(); }
   [[nodiscard]] std::size_t fit_pairs() const { return fit_.n; }
   /// Fitted host drift (t_gps rate relative to t_mono, minus 1), ppm.
   [[nodiscard]] double drift_ppm() const { return fit_.drift * 1e6; }
@@ -170,9 +171,7 @@ class ClockModel {
 
   ClockModelConfig config_{};
   bool configured_ = false;
-  std::array<Pair, capacity::kClockWindowPairs> window_{};  // ring, oldest at head_
-  std::size_t head_ = 0;
-  std::size_t count_ = 0;
+  Ring<Pair, capacity::kClockWindowPairs> window_;  // oldest first
   Fit fit_{};
   // Consecutive rejected pairs, in order: the seed of a restart.
   std::array<Pair, capacity::kClockWindowPairs> candidates_{};

@@ -26,6 +26,7 @@
 #include "georef/core/local_frame.hpp"
 #include "georef/core/map_grid.hpp"
 #include "georef/core/nav_history.hpp"
+#include "georef/core/ring.hpp"
 
 namespace georef::core {
 
@@ -116,7 +117,7 @@ class Georeferencer {
   /// End of stream: resolves every waiting event with what the history has.
   void flush();
 
-  [[nodiscard]] std::size_t pending() const { return pending_count_; }
+  [[nodiscard]] std::size_t pending() const { return pending_.size(); }
   /// Mid-exposure time of the oldest waiting event; requires pending() > 0.
   [[nodiscard]] GpsTime oldest_pending_mid() const;
   [[nodiscard]] const Counters& counters() const { return counters_; }
@@ -141,8 +142,6 @@ class Georeferencer {
   void emit_bracketed();
   void resolve_all_forced();  // every waiting event, oldest first, flagged kForced
   void fill_pose(const NavSolutionEcef& nav, EoRecord& record) const;
-  PendingEvent& pending_at(std::size_t index);
-  void pop_front();
 
   bool configured_ = false;
   GeoreferencerConfig config_;
@@ -155,9 +154,7 @@ class Georeferencer {
   DurationNs mid_offset_ns_ = 0;
   std::uint32_t next_event_number_ = 1;
 
-  std::array<PendingEvent, kQueueCapacity> pending_{};
-  std::size_t pending_head_ = 0;
-  std::size_t pending_count_ = 0;
+  Ring<PendingEvent, kQueueCapacity> pending_;  // in arrival order
   Counters counters_;
 };
 

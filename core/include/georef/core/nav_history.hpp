@@ -18,6 +18,7 @@
 #include "georef/core/capacities.hpp"
 #include "georef/core/config_check.hpp"
 #include "georef/core/nav_sample.hpp"
+#include "georef/core/ring.hpp"
 
 namespace georef::core {
 
@@ -102,12 +103,12 @@ class NavHistory {
   /// The solution at t_gps. Never allocates; O(log n).
   [[nodiscard]] InterpolationResult at(GpsTime t_gps) const;
 
-  [[nodiscard]] std::size_t size() const { return size_; }
-  [[nodiscard]] bool empty() const { return size_ == 0; }
+  [[nodiscard]] std::size_t size() const { return ring_.size(); }
+  [[nodiscard]] bool empty() const { return ring_.empty(); }
   /// Whether a sample of time `t` is a jump of the receiver's time back (push() then clears the
   /// history, Counters::time_jumps_back): more than max_gap_ns older than the newest sample.
   [[nodiscard]] bool jumps_back(GpsTime t) const {
-    return size_ > 0 && newest_time() - t > limits_.max_gap_ns;
+    return !ring_.empty() && newest_time() - t > limits_.max_gap_ns;
   }
   /// Whether samples of the current time line have been overwritten (since the last clear():
   /// a jump back starts a new line, whose beginning nothing has evicted).
@@ -137,9 +138,7 @@ class NavHistory {
 
   bool configured_ = false;
   InterpolationLimits limits_;
-  std::array<Entry, kCapacity> ring_{};
-  std::size_t head_ = 0;  // index of the oldest entry
-  std::size_t size_ = 0;
+  Ring<Entry, kCapacity> ring_;
   bool evicted_since_clear_ = false;
   Counters counters_;
 };
