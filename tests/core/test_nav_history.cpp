@@ -275,6 +275,23 @@ TEST(NavHistoryLimits, GapIsFlaggedNotGuessed) {
   EXPECT_FALSE(r.has_solution());
 }
 
+TEST(NavHistoryLimits, TheLimitsThemselvesAreInside) {
+  // The documented ranges are closed: samples exactly max_gap_ns apart are interpolated, and a
+  // time exactly max_extrapolation_ns beyond the history is extrapolated (one ns more is not).
+  NavHistory history = configured_history();  // 50 ms, 10 ms
+  const GpsTime t0 = GpsTime::from_ns(1'000 * kNsPerSecond);
+  const DurationNs gap_ns = 50 * kNsPerMillisecond, out_ns = 10 * kNsPerMillisecond;
+  ASSERT_EQ(history.push(stationary_sample(t0, 10)), NavPushResult::kAccepted);
+  ASSERT_EQ(history.push(stationary_sample(t0 + gap_ns, 10)), NavPushResult::kAccepted);
+  EXPECT_EQ(history.at(t0 + gap_ns / 2).outcome, InterpolationOutcome::kInterpolated);
+  EXPECT_EQ(history.at(t0 + gap_ns + out_ns).outcome, InterpolationOutcome::kExtrapolated);
+  EXPECT_EQ(history.at(t0 + gap_ns + out_ns + 1).outcome, InterpolationOutcome::kAfterEnd);
+  EXPECT_EQ(history.at(t0 - out_ns).outcome, InterpolationOutcome::kExtrapolated);
+  EXPECT_EQ(history.at(t0 - out_ns - 1).outcome, InterpolationOutcome::kBeforeStart);
+  ASSERT_EQ(history.push(stationary_sample(t0 + 2 * gap_ns + 1, 10)), NavPushResult::kAccepted);
+  EXPECT_EQ(history.at(t0 + gap_ns + gap_ns / 2).outcome, InterpolationOutcome::kGap);
+}
+
 TEST(NavHistoryLimits, ExtrapolatesOnlyWithinTheLimit) {
   NavHistory history = configured_history();  // max extrapolation 10 ms
   const GpsTime t0 = GpsTime::from_ns(1'000 * kNsPerSecond);
