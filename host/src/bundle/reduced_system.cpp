@@ -8,6 +8,8 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 namespace georef::host::bundle::detail {
 
@@ -19,6 +21,165 @@ namespace {
 // leaves pivots of 1e-9 .. 1e-7 (measured: an image seeing 3 collinear points); the images of
 // regular blocks have pivots > 1e-4 (measured on the test and benchmark blocks).
 constexpr double kPivotTolerance = 1e-7;
+
+// The block pattern of S as set_pattern stores it: block column k holds the sorted block rows
+// slot_row[col_start[k] .. col_start[k + 1]), the diagonal last.
+struct BlockPattern {
+  const std::vector<std::size_t>& col_start;
+  const std::vector<std::uint32_t>& slot_row;
+  [[nodiscard]] std::size_t blocks() const { return col_start.size() - 1; }
+};
+
+// The candidates are compared on the block graph: the scalar factor is the block one with every
+// block expanded to a dense 6x6, so block column j with cb blocks (the diagonal included) gives
+// the 6 scalar columns of 6 cb - c entries, c = 0..5. The flops of the supernodal factorisation
+// are taken as the sum over columns of (column count)^2. Keeps the cheapest candidate alone.
+void keep_cheapest_ordering(cholmod_sparse* block_upper, std::size_t n, cholmod_common* common,
+                            std::vector<std::vector<int>>* candidates) {
+  common->nmethods = 1;
+  common->method[0].ordering = CHOLMOD_GIVEN;
+  common->postorder = 1;
+  common->supernodal = CHOLMOD_SIMPLICIAL;
+  std::size_t best = 0;
+  double best_flops = std::numeric_limits<double>::infinity();
+  for (std::size_t cand = 0; cand < candidates->size(); ++cand) {
+    cholmod_factor* Lb =
+        cholmod_analyze_p(block_upper, (*candidates)[cand].data(), nullptr, 0, common);
+    if (Lb == nullptr) continue;
+    double flops = 0.0;
+    const auto* ColCount = static_cast<const int*>(Lb->ColCount);
+    for (std::size_t j = 0; j < n; ++j) {
+      for (int c = 0; c < 6; ++c) {
+        const double count = 6.0 * ColCount[j] - c;
+        flops += count * count;
+      }
+    }
+    cholmod_free_factor(&Lb, common);
+    if (flops < best_flops) {
+      best_flops = flops;
+      best = cand;
+    }
+  }
+  common->supernodal = CHOLMOD_SUPERNODAL;
+  if (best != 0) std::swap((*candidates)[0], (*candidates)[best]);
+  candidates->resize(1);
+}
+
+// METIS nested dissection of the block graph (bp, bi: its upper triangle in CSC) as a further
+// candidate, and the cheaper of the candidates kept.
+void add_nested_dissection(const std::vector<int>& bp, const std::vector<int>& bi, std::size_t n,
+                           cholmod_common* common, std::vector<std::vector<int>>* candidates) {
+  // cholmod_metis wants the symmetric pattern with both triangles.
+  cholmod_sparse* block_upper =
+      cholmod_allocate_sparse(n, n, bi.size(), 1, 1, 1, CHOLMOD_PATTERN, common);
+  if (block_upper == nullptr) return;
+  std::copy(bp.begin(), bp.end(), static_cast<int*>(block_upper->p));
+  std::copy(bi.begin(), bi.end(), static_cast<int*>(block_upper->i));
+  std::vector<int> metis_perm(n);
+  if (cholmod_metis(block_upper, nullptr, 0, 1, metis_perm.data(), common) &&
+      common->status == CHOLMOD_OK) {
+    candidates->push_back(std::move(metis_perm));
+  }
+  if (candidates->size() > 1) keep_cheapest_ordering(block_upper, n, common, candidates);
+  cholmod_free_sparse(&block_upper, common);
+}
+
+// Fill-reducing ordering on the block graph (36x smaller than the scalar one), expanded later so
+// that each image's 6 columns stay together. AMD always; from 1000 images on, METIS nested
+// dissection too, and the one with fewer factorisation flops is kept (measured: equal at 2000
+// images, nested dissection half the flops of AMD at 10,000; below 1000 images trying it costs
+// more than it can save).
+std::vector<int> block_ordering(const BlockPattern& s, cholmod_common* common) {
+  const std::size_t n = s.blocks();
+  std::vector<int> bp(n + 1), bi(s.slot_row.size());
+  for (std::size_t k = 0; k <= n; ++k) bp[k] = static_cast<int>(s.col_start[k]);
+  for (std::size_t t = 0; t < s.slot_row.size(); ++t) bi[t] = static_cast<int>(s.slot_row[t]);
+  std::vector<std::vector<int>> candidates;
+  std::vector<int> amd_perm(n);
+  if (n > 0 && amd_order(static_cast<int>(n), bp.data(), bi.data(), amd_perm.data(), nullptr,
+                         nullptr) >= AMD_OK) {
+    candidates.push_back(std::move(amd_perm));
+  }
+  if (n >= 1000) add_nested_dissection(bp, bi, n, common, &candidates);
+  if (candidates.empty()) throw std::runtime_error("bundle: no fill-reducing ordering");
+  return std::move(candidates[0]);
+}
+
+// Entries of the scalar upper (or lower) triangle of S: 36 per off-diagonal block, 21 per
+// diagonal one.
+std::size_t scalar_triangle_nonzeros(const BlockPattern& s) {
+  std::size_t nnz = 0;
+  for (std::size_t k = 0; k < s.blocks(); ++k) {
+    const std::size_t off = s.col_start[k + 1] - s.col_start[k] - 1;
+    nnz += 36 * off + 21;
+  }
+  return nnz;
+}
+
+// Scalar upper-triangular CSC pattern of S, for the symbolic analysis only: column 6k+c holds
+// the 6 rows of every block row i < k, then rows 6k..6k+c of the diagonal block.
+cholmod_sparse* scalar_upper_pattern(const BlockPattern& s, std::size_t nnz,
+                                     cholmod_common* common) {
+  const std::size_t n = 6 * s.blocks();
+  cholmod_sparse* upper = cholmod_allocate_sparse(n, n, nnz, /*sorted=*/1, /*packed=*/1,
+                                                  /*stype=*/1, CHOLMOD_PATTERN, common);
+  if (upper == nullptr) throw std::runtime_error("bundle: out of memory for the reduced system");
+  auto* Up = static_cast<int*>(upper->p);
+  auto* Ui = static_cast<int*>(upper->i);
+  std::size_t q = 0;
+  for (std::size_t k = 0; k < s.blocks(); ++k) {
+    for (int c = 0; c < 6; ++c) {
+      Up[6 * k + c] = static_cast<int>(q);
+      for (std::size_t t = s.col_start[k]; t + 1 < s.col_start[k + 1]; ++t) {
+        for (int r = 0; r < 6; ++r) Ui[q++] = static_cast<int>(6 * s.slot_row[t] + r);
+      }
+      for (int r = 0; r <= c; ++r) Ui[q++] = static_cast<int>(6 * k + r);
+    }
+  }
+  Up[n] = static_cast<int>(q);
+  return upper;
+}
+
+// The symbolic factorisation of S with the block ordering expanded to the scalar columns.
+cholmod_factor* symbolic_factor(const BlockPattern& s, const std::vector<int>& block_perm,
+                                std::size_t nnz, cholmod_common* common) {
+  cholmod_sparse* upper = scalar_upper_pattern(s, nnz, common);
+  common->nmethods = 1;
+  common->method[0].ordering = CHOLMOD_GIVEN;
+  common->postorder = 1;
+  std::vector<int> perm(6 * s.blocks());
+  for (std::size_t k = 0; k < s.blocks(); ++k) {
+    for (int c = 0; c < 6; ++c) perm[6 * k + c] = 6 * block_perm[k] + c;
+  }
+  cholmod_factor* L = cholmod_analyze_p(upper, perm.data(), nullptr, 0, common);
+  cholmod_free_sparse(&upper, common);
+  if (L == nullptr) throw std::runtime_error("bundle: symbolic factorisation failed");
+  return L;
+}
+
+// The factorisation's flops, taken as the sum over its columns of (column count)^2.
+double factorization_flops(const cholmod_factor& L) {
+  double flops = 0.0;
+  const auto* ColCount = static_cast<const int*>(L.ColCount);
+  for (std::size_t j = 0; j < L.n; ++j) flops += static_cast<double>(ColCount[j]) * ColCount[j];
+  return flops;
+}
+
+// The position of every block in the factor's ordering, which keeps the 6 columns of a block
+// together (L->Perm[6p + c] = 6 block(p) + c, postordering included).
+std::vector<int> block_positions(const cholmod_factor& L, std::size_t n_blocks) {
+  const auto* Perm = static_cast<const int*>(L.Perm);
+  std::vector<int> pos(n_blocks);
+  for (std::size_t p = 0; p < n_blocks; ++p) {
+    for (int c = 0; c < 6; ++c) {
+      if (Perm[6 * p + c] != Perm[6 * p] + c || Perm[6 * p] % 6 != 0) {
+        throw std::logic_error("bundle: CHOLMOD split a block of the ordering");
+      }
+    }
+    pos[static_cast<std::size_t>(Perm[6 * p] / 6)] = static_cast<int>(p);
+  }
+  return pos;
+}
 
 }  // namespace
 
@@ -51,6 +212,10 @@ struct ReducedCameraSystem::Impl {
   double flops = 0.0;                              // of the chosen ordering's factorisation
   /// L = chol(A) into L's supernodal layout; the factor column of a non-positive pivot, or -1.
   long numeric_factorize();
+  /// A's pattern and the slots' places in it, from the blocks' positions in the ordering.
+  void set_permuted_lower(const BlockPattern& s, const std::vector<int>& pos, std::size_t nnz);
+  /// L's values (written by numeric_factorize) and the factorisation's workspace.
+  void allocate_factor_values();
   Impl() {
     cholmod_start(&common);
     common.supernodal = CHOLMOD_SUPERNODAL;
@@ -171,168 +336,60 @@ void ReducedCameraSystem::set_pattern(std::vector<std::vector<std::uint32_t>> ro
 
   if (m.A != nullptr) cholmod_free_sparse(&m.A, &m.common);
   if (m.L != nullptr) cholmod_free_factor(&m.L, &m.common);
+  const BlockPattern pattern{col_start_, slot_row_};
+  const std::size_t nnz = scalar_triangle_nonzeros(pattern);
+  m.L = symbolic_factor(pattern, block_ordering(pattern, &m.common), nnz, &m.common);
+  m.flops = factorization_flops(*m.L);
+  m.set_permuted_lower(pattern, block_positions(*m.L, n_), nnz);
+  m.allocate_factor_values();
+}
 
-  // Fill-reducing ordering on the block graph (36x smaller than the scalar one), expanded so
-  // that each image's 6 columns stay together. AMD always; from 1000 images on, METIS nested
-  // dissection too, and the one with fewer factorisation flops is kept (measured: equal at 2000
-  // images, nested dissection half the flops of AMD at 10,000; below 1000 images trying it costs
-  // more than it can save).
-  std::vector<int> bp(n_ + 1), bi(slot_row_.size());
-  for (std::size_t k = 0; k <= n_; ++k) bp[k] = static_cast<int>(col_start_[k]);
-  for (std::size_t t = 0; t < slot_row_.size(); ++t) bi[t] = static_cast<int>(slot_row_[t]);
-  std::vector<std::vector<int>> candidates;
-  std::vector<int> amd_perm(n_);
-  if (n_ > 0 && amd_order(static_cast<int>(n_), bp.data(), bi.data(), amd_perm.data(), nullptr,
-                          nullptr) >= AMD_OK) {
-    candidates.push_back(std::move(amd_perm));
-  }
-  if (n_ >= 1000) {
-    // cholmod_metis wants the symmetric pattern with both triangles.
-    cholmod_sparse* block_upper =
-        cholmod_allocate_sparse(n_, n_, slot_row_.size(), 1, 1, 1, CHOLMOD_PATTERN, &m.common);
-    if (block_upper != nullptr) {
-      std::copy(bp.begin(), bp.end(), static_cast<int*>(block_upper->p));
-      std::copy(bi.begin(), bi.end(), static_cast<int*>(block_upper->i));
-      std::vector<int> metis_perm(n_);
-      if (cholmod_metis(block_upper, nullptr, 0, 1, metis_perm.data(), &m.common) &&
-          m.common.status == CHOLMOD_OK) {
-        candidates.push_back(std::move(metis_perm));
-      }
-      // The candidates are compared on the block graph: the scalar factor is the block one
-      // with every block expanded to a dense 6x6, so block column j with cb blocks (the
-      // diagonal included) gives the 6 scalar columns of 6 cb - c entries, c = 0..5. The flops
-      // of the supernodal factorisation are taken as the sum over columns of (column count)^2.
-      if (candidates.size() > 1) {
-        m.common.nmethods = 1;
-        m.common.method[0].ordering = CHOLMOD_GIVEN;
-        m.common.postorder = 1;
-        m.common.supernodal = CHOLMOD_SIMPLICIAL;
-        std::size_t best = 0;
-        double best_flops = std::numeric_limits<double>::infinity();
-        for (std::size_t cand = 0; cand < candidates.size(); ++cand) {
-          cholmod_factor* Lb =
-              cholmod_analyze_p(block_upper, candidates[cand].data(), nullptr, 0, &m.common);
-          if (Lb == nullptr) continue;
-          double flops = 0.0;
-          const auto* ColCount = static_cast<const int*>(Lb->ColCount);
-          for (std::size_t j = 0; j < n_; ++j) {
-            for (int c = 0; c < 6; ++c) {
-              const double count = 6.0 * ColCount[j] - c;
-              flops += count * count;
-            }
-          }
-          cholmod_free_factor(&Lb, &m.common);
-          if (flops < best_flops) {
-            best_flops = flops;
-            best = cand;
-          }
-        }
-        m.common.supernodal = CHOLMOD_SUPERNODAL;
-        if (best != 0) std::swap(candidates[0], candidates[best]);
-        candidates.resize(1);
-      }
-      cholmod_free_sparse(&block_upper, &m.common);
-    }
-  }
-  if (candidates.empty()) throw std::runtime_error("bundle: no fill-reducing ordering");
-
-  // Scalar upper-triangular CSC pattern of S, for the symbolic analysis only: column 6k+c holds
-  // the 6 rows of every block row i < k, then rows 6k..6k+c of the diagonal block.
-  const std::size_t n = 6 * n_;
-  std::size_t nnz = 0;
-  for (std::size_t k = 0; k < n_; ++k) {
-    const std::size_t off = col_start_[k + 1] - col_start_[k] - 1;
-    nnz += 36 * off + 21;
-  }
-  cholmod_sparse* upper = cholmod_allocate_sparse(n, n, nnz, /*sorted=*/1, /*packed=*/1,
-                                                  /*stype=*/1, CHOLMOD_PATTERN, &m.common);
-  if (upper == nullptr) throw std::runtime_error("bundle: out of memory for the reduced system");
-  {
-    auto* Up = static_cast<int*>(upper->p);
-    auto* Ui = static_cast<int*>(upper->i);
-    std::size_t q = 0;
-    for (std::size_t k = 0; k < n_; ++k) {
-      for (int c = 0; c < 6; ++c) {
-        Up[6 * k + c] = static_cast<int>(q);
-        for (std::size_t t = col_start_[k]; t + 1 < col_start_[k + 1]; ++t) {
-          for (int r = 0; r < 6; ++r) Ui[q++] = static_cast<int>(6 * slot_row_[t] + r);
-        }
-        for (int r = 0; r <= c; ++r) Ui[q++] = static_cast<int>(6 * k + r);
-      }
-    }
-    Up[n] = static_cast<int>(q);
-  }
-  m.common.nmethods = 1;
-  m.common.method[0].ordering = CHOLMOD_GIVEN;
-  m.common.postorder = 1;
-  std::vector<int> perm(n);
-  for (std::size_t k = 0; k < n_; ++k) {
-    for (int c = 0; c < 6; ++c) perm[6 * k + c] = 6 * candidates[0][k] + c;
-  }
-  m.L = cholmod_analyze_p(upper, perm.data(), nullptr, 0, &m.common);
-  cholmod_free_sparse(&upper, &m.common);
-  if (m.L == nullptr) throw std::runtime_error("bundle: symbolic factorisation failed");
-  {
-    double flops = 0.0;
-    const auto* ColCount = static_cast<const int*>(m.L->ColCount);
-    for (std::size_t j = 0; j < n; ++j) flops += static_cast<double>(ColCount[j]) * ColCount[j];
-    m.flops = flops;
-  }
-
-  // A = tril(P S P^T) with the chosen ordering. With the 6 columns of a block kept together
-  // (L->Perm[6p + c] = 6 block(p) + c, postordering included), block (i, k) of S lands in block
-  // column min(pos(i), pos(k)) of A, transposed when pos(i) < pos(k). Block column b: each of its
-  // 6 columns holds first the rows of the diagonal block on and below the diagonal, then the 6
-  // rows of every off-diagonal block, in increasing block row -- sorted rows.
-  const auto* Perm = static_cast<const int*>(m.L->Perm);
-  std::vector<int> pos(n_);
-  for (std::size_t p = 0; p < n_; ++p) {
-    for (int c = 0; c < 6; ++c) {
-      if (Perm[6 * p + c] != Perm[6 * p] + c || Perm[6 * p] % 6 != 0) {
-        throw std::logic_error("bundle: CHOLMOD split a block of the ordering");
-      }
-    }
-    pos[static_cast<std::size_t>(Perm[6 * p] / 6)] = static_cast<int>(p);
-  }
-  const std::size_t slots = slot_row_.size();
-  m.slot_col.assign(slots, 0);
-  m.slot_off.assign(slots, 0);
-  m.slot_transposed.assign(slots, 0);
+// A = tril(P S P^T) with the chosen ordering: block (i, k) of S lands in block column
+// min(pos(i), pos(k)) of A, transposed when pos(i) < pos(k). Block column b: each of its 6
+// columns holds first the rows of the diagonal block on and below the diagonal, then the 6 rows
+// of every off-diagonal block, in increasing block row -- sorted rows.
+void ReducedCameraSystem::Impl::set_permuted_lower(const BlockPattern& s,
+                                                   const std::vector<int>& pos, std::size_t nnz) {
+  const std::size_t n_blocks = s.blocks(), n = 6 * n_blocks;
+  const std::size_t slots = s.slot_row.size();
+  slot_col.assign(slots, 0);
+  slot_off.assign(slots, 0);
+  slot_transposed.assign(slots, 0);
   // Off-diagonal blocks per block column of A, as (block row, slot), sorted.
-  std::vector<std::size_t> count(n_ + 1, 0);
-  for (std::size_t k = 0; k < n_; ++k) {
-    for (std::size_t t = col_start_[k]; t + 1 < col_start_[k + 1]; ++t) {
-      const int pi_ = pos[slot_row_[t]], pk = pos[k];
+  std::vector<std::size_t> count(n_blocks + 1, 0);
+  for (std::size_t k = 0; k < n_blocks; ++k) {
+    for (std::size_t t = s.col_start[k]; t + 1 < s.col_start[k + 1]; ++t) {
+      const int pi_ = pos[s.slot_row[t]], pk = pos[k];
       ++count[static_cast<std::size_t>(std::min(pi_, pk)) + 1];
     }
   }
-  for (std::size_t b = 0; b < n_; ++b) count[b + 1] += count[b];
-  std::vector<std::pair<int, std::size_t>> entries(count[n_]);
+  for (std::size_t b = 0; b < n_blocks; ++b) count[b + 1] += count[b];
+  std::vector<std::pair<int, std::size_t>> entries(count[n_blocks]);
   {
     std::vector<std::size_t> fill(count.begin(), count.end() - 1);
-    for (std::size_t k = 0; k < n_; ++k) {
-      for (std::size_t t = col_start_[k]; t + 1 < col_start_[k + 1]; ++t) {
-        const int pi_ = pos[slot_row_[t]], pk = pos[k];
+    for (std::size_t k = 0; k < n_blocks; ++k) {
+      for (std::size_t t = s.col_start[k]; t + 1 < s.col_start[k + 1]; ++t) {
+        const int pi_ = pos[s.slot_row[t]], pk = pos[k];
         const auto col = static_cast<std::size_t>(std::min(pi_, pk));
         entries[fill[col]++] = {std::max(pi_, pk), t};
-        m.slot_col[t] = static_cast<int>(col);
-        m.slot_transposed[t] = pi_ < pk ? 1 : 0;
+        slot_col[t] = static_cast<int>(col);
+        slot_transposed[t] = pi_ < pk ? 1 : 0;
       }
-      m.slot_col[col_start_[k + 1] - 1] = pos[k];
+      slot_col[s.col_start[k + 1] - 1] = pos[k];
     }
   }
-  m.A = cholmod_allocate_sparse(n, n, nnz, /*sorted=*/1, /*packed=*/1, /*stype=*/-1, CHOLMOD_REAL,
-                                &m.common);
-  if (m.A == nullptr) throw std::runtime_error("bundle: out of memory for the reduced system");
-  auto* Ap = static_cast<int*>(m.A->p);
-  auto* Ai = static_cast<int*>(m.A->i);
+  A = cholmod_allocate_sparse(n, n, nnz, /*sorted=*/1, /*packed=*/1, /*stype=*/-1, CHOLMOD_REAL,
+                              &common);
+  if (A == nullptr) throw std::runtime_error("bundle: out of memory for the reduced system");
+  auto* Ap = static_cast<int*>(A->p);
+  auto* Ai = static_cast<int*>(A->i);
   std::size_t q = 0;
-  for (std::size_t b = 0; b < n_; ++b) {
+  for (std::size_t b = 0; b < n_blocks; ++b) {
     const auto first = entries.begin() + static_cast<std::ptrdiff_t>(count[b]);
     const auto last = entries.begin() + static_cast<std::ptrdiff_t>(count[b + 1]);
     std::sort(first, last);
     int off = 0;
-    for (auto e = first; e != last; ++e, off += 6) m.slot_off[e->second] = off;
+    for (auto e = first; e != last; ++e, off += 6) slot_off[e->second] = off;
     for (int c = 0; c < 6; ++c) {
       Ap[6 * b + c] = static_cast<int>(q);
       for (int r = c; r < 6; ++r) Ai[q++] = static_cast<int>(6 * b + r);
@@ -342,29 +399,32 @@ void ReducedCameraSystem::set_pattern(std::vector<std::vector<std::uint32_t>> ro
     }
   }
   Ap[n] = static_cast<int>(q);
-  m.scale.assign(n, 1.0);
-  m.iperm.assign(n, 0);
+  scale.assign(n, 1.0);
+  iperm.assign(n, 0);
+}
 
+void ReducedCameraSystem::Impl::allocate_factor_values() {
   // The numeric factorisation writes L's values itself (numeric_factorize): allocate them.
   if (!cholmod_change_factor(CHOLMOD_REAL, /*to_ll=*/1, /*to_super=*/1, /*to_packed=*/1,
-                             /*to_monotonic=*/1, m.L, &m.common) ||
-      m.L->xtype != CHOLMOD_REAL || m.L->is_super == 0) {
+                             /*to_monotonic=*/1, L, &common) ||
+      L->xtype != CHOLMOD_REAL || L->is_super == 0) {
     throw std::runtime_error("bundle: out of memory for the factor");
   }
-  m.L->is_ll = 1;
-  const auto nsuper = static_cast<std::size_t>(m.L->nsuper);
-  const auto* super = static_cast<const int*>(m.L->super);
-  m.col_super.assign(n, 0);
+  L->is_ll = 1;
+  const std::size_t n = L->n;
+  const auto nsuper = static_cast<std::size_t>(L->nsuper);
+  const auto* super = static_cast<const int*>(L->super);
+  col_super.assign(n, 0);
   for (std::size_t sn = 0; sn < nsuper; ++sn) {
     for (int j = super[sn]; j < super[sn + 1]; ++j)
-      m.col_super[static_cast<std::size_t>(j)] = static_cast<int>(sn);
+      col_super[static_cast<std::size_t>(j)] = static_cast<int>(sn);
   }
-  m.map.assign(n, -1);
-  m.head.assign(nsuper, -1);
-  m.next.assign(nsuper, -1);
-  m.lpos.assign(nsuper, 0);
-  m.rel.assign(static_cast<std::size_t>(m.L->maxesize) + 1, 0);
-  m.C.assign(static_cast<std::size_t>(m.L->maxcsize) + 1, 0.0);
+  map.assign(n, -1);
+  head.assign(nsuper, -1);
+  next.assign(nsuper, -1);
+  lpos.assign(nsuper, 0);
+  rel.assign(static_cast<std::size_t>(L->maxesize) + 1, 0);
+  C.assign(static_cast<std::size_t>(L->maxcsize) + 1, 0.0);
 }
 
 std::size_t ReducedCameraSystem::slot(std::uint32_t i, std::uint32_t k) const {

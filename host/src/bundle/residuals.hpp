@@ -7,7 +7,8 @@
 //                    R_L_c <- R_L_c * exp([dtheta_c]x) (pose.hpp)
 //   point block (3): [dp_L east, north, up (m)]
 // A new observation type (navigation EO with boresight and lever arm, time-correlated navigation)
-// adds one struct here with its own parameter layout and one accumulation loop in solver.cpp.
+// adds one struct here with its own parameter layout and one accumulation loop in
+// solver_linearize.cpp.
 #pragma once
 
 #include <Eigen/Core>
@@ -131,7 +132,7 @@ struct PosePriorResidual {
 /// dt_sync the sync offset, s the image's strip-drift block (problem.hpp). Parameter blocks, up
 /// to six, listed in `block` with their Jacobians: pose of image k, pose of image p, mount,
 /// timing (the sync offset is its first component), strip of k, strip of p (one entry when the
-/// same). The solver fills it (solver.cpp: it knows the block numbering).
+/// same). The solver fills it (solver_linearize.cpp: it knows the block numbering).
 struct NavigationResidual {
   Vector6d e = Vector6d::Zero();
   int blocks = 0;
