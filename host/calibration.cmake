@@ -17,7 +17,10 @@ add_library(georef_host_calibration STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/report.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/methods.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/plausibility.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/experiment.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/experiment_plan.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/experiment_run.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/experiment_format.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration/experiment_write.cpp)
 target_link_libraries(georef_host_calibration PUBLIC georef_host_bundle georef_host_project)
 georef_warnings(georef_host_calibration)
 

@@ -34,8 +34,9 @@ target_link_libraries(georef PRIVATE georef_core georef_recording_replay georef_
 target_sources(georef PRIVATE georef/eo_command.cpp)
 target_link_libraries(georef PRIVATE georef_host_trajectory)
 if(GEOREF_BUILD_CALIBRATION)
-  target_sources(georef PRIVATE georef/simulate_command.cpp georef/at_command.cpp
-                                georef/calibrate_command.cpp georef/evaluate_command.cpp
+  target_sources(georef PRIVATE georef/simulate_command.cpp georef/command_tail.cpp
+                                georef/at_command.cpp georef/calibrate_command.cpp
+                                georef/evaluate_command.cpp
                                 georef/experiment_command.cpp georef/import_command.cpp
                                 georef/export_command.cpp georef/tag_command.cpp
                                 georef/montecarlo_command.cpp)

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "georef/command_tail.hpp"
 #include "georef/core/units.hpp"
 #include "georef/host/calibration/at.hpp"
 #include "georef/host/calibration/data_snooping.hpp"
@@ -47,51 +48,50 @@ int run_at_command(const AtCommandOptions& o) {
   std::vector<int> strips;
   std::vector<std::string> images, control;
   core::CameraMount nominal;
-  try {
-    if (!o.strips.empty()) strips = hp::parse_strip_list(o.strips, "--strips");
-    if (!o.images.empty()) images = hp::parse_id_list(o.images, "--images");
-    if (!o.control.empty()) control = hp::parse_id_list(o.control, "--control");
-    if (!o.boresight_deg.empty()) {
-      if (o.boresight_deg.size() != 3) {
-        throw hp::ProjectError("--boresight-deg: expected OMEGA,PHI,KAPPA in degrees");
-      }
-      nominal.boresight = {core::deg_to_rad(o.boresight_deg[0]),
-                           core::deg_to_rad(o.boresight_deg[1]),
-                           core::deg_to_rad(o.boresight_deg[2])};
-    }
-    if (!std::isfinite(o.snoop_critical) || o.snoop_critical <= 0.0) {
-      char value[32];
-      std::snprintf(value, sizeof value, "%g", o.snoop_critical);
-      throw hp::ProjectError(std::string("--snoop-critical: '") + value +
-                             "', expected a critical |w| > 0 (e.g. 3.29)");
-    }
-    if (!(o.snoop_inseparable > 0.0)) {
-      char value[32];
-      std::snprintf(value, sizeof value, "%g", o.snoop_inseparable);
-      throw hp::ProjectError(std::string("--snoop-inseparable: '") + value +
-                             "', expected a correlation in (0, 1] (e.g. 0.99), or > 1 for never");
-    }
-    if (o.snoop_local_maxima_after < 0) {
-      throw hp::ProjectError("--snoop-local-maxima-after: '" +
-                             std::to_string(o.snoop_local_maxima_after) +
-                             "', expected a number of rounds >= 0");
-    }
-    if (o.snoop_alpha_given && o.snoop_critical_given) {
-      throw hp::ProjectError("--snoop-alpha and --snoop-critical: give one of them");
-    }
-    if (o.snoop_alpha_given && !(o.snoop_alpha > 0.0 && o.snoop_alpha < 1.0)) {
-      char value[32];
-      std::snprintf(value, sizeof value, "%g", o.snoop_alpha);
-      throw hp::ProjectError(std::string("--snoop-alpha: '") + value +
-                             "', expected a probability in (0, 1) (e.g. 0.001)");
-    }
-  } catch (const hp::ProjectError& e) {
-    std::fprintf(stderr, "%s: %s\n", me, e.what());
-    return 2;
-  }
+  if (const auto rc = check_or_exit(me, 2, [&] {
+        if (!o.strips.empty()) strips = hp::parse_strip_list(o.strips, "--strips");
+        if (!o.images.empty()) images = hp::parse_id_list(o.images, "--images");
+        if (!o.control.empty()) control = hp::parse_id_list(o.control, "--control");
+        if (!o.boresight_deg.empty()) {
+          if (o.boresight_deg.size() != 3) {
+            throw hp::ProjectError("--boresight-deg: expected OMEGA,PHI,KAPPA in degrees");
+          }
+          nominal.boresight = {core::deg_to_rad(o.boresight_deg[0]),
+                               core::deg_to_rad(o.boresight_deg[1]),
+                               core::deg_to_rad(o.boresight_deg[2])};
+        }
+        if (!std::isfinite(o.snoop_critical) || o.snoop_critical <= 0.0) {
+          char value[32];
+          std::snprintf(value, sizeof value, "%g", o.snoop_critical);
+          throw hp::ProjectError(std::string("--snoop-critical: '") + value +
+                                 "', expected a critical |w| > 0 (e.g. 3.29)");
+        }
+        if (!(o.snoop_inseparable > 0.0)) {
+          char value[32];
+          std::snprintf(value, sizeof value, "%g", o.snoop_inseparable);
+          throw hp::ProjectError(
+              std::string("--snoop-inseparable: '") + value +
+              "', expected a correlation in (0, 1] (e.g. 0.99), or > 1 for never");
+        }
+        if (o.snoop_local_maxima_after < 0) {
+          throw hp::ProjectError("--snoop-local-maxima-after: '" +
+                                 std::to_string(o.snoop_local_maxima_after) +
+                                 "', expected a number of rounds >= 0");
+        }
+        if (o.snoop_alpha_given && o.snoop_critical_given) {
+          throw hp::ProjectError("--snoop-alpha and --snoop-critical: give one of them");
+        }
+        if (o.snoop_alpha_given && !(o.snoop_alpha > 0.0 && o.snoop_alpha < 1.0)) {
+          char value[32];
+          std::snprintf(value, sizeof value, "%g", o.snoop_alpha);
+          throw hp::ProjectError(std::string("--snoop-alpha: '") + value +
+                                 "', expected a probability in (0, 1) (e.g. 0.001)");
+        }
+      }))
+    return *rc;
   bool selection_error = false;
-  try {
-    const auto t0 = std::chrono::steady_clock::now();
+  return run_or_exit(me, selection_error, [&] {
+    const auto t0 = CommandClock::now();
     const hc::SelectedProject sp =
         hc::read_selected_project(o.dir, strips, images, control, &selection_error);
     const hp::Project& p = sp.selected;
@@ -132,10 +132,10 @@ int run_at_command(const AtCommandOptions& o) {
     gross.enabled = !o.no_screening;
     hc::GrossErrorResult screened = hc::remove_gross_errors(p, at_options, solver, gross);
     for (const hp::LeftOutImagePoint& w : p.left_out) {
-      std::fprintf(stderr, "%s: warning: %s\n", me, w.message.c_str());
+      print_warning(me, w.message);
     }
     for (const hc::GrossError& e : screened.removed) {
-      std::fprintf(stderr, "%s: warning: %s\n", me, hc::describe(e).c_str());
+      print_warning(me, hc::describe(e));
     }
     std::optional<hc::SnoopingResult> snooped;
     std::optional<hc::AtResult> plain;
@@ -155,7 +155,7 @@ int run_at_command(const AtCommandOptions& o) {
                                hc::format_fixed(r.solution.sigma0_um, 1) +
                                " um): " + r.solution.message + "; nothing written (gross errors?)");
     }
-    const auto t1 = std::chrono::steady_clock::now();
+    const auto t1 = CommandClock::now();
     const std::string out = o.out.empty() ? (std::filesystem::path(o.dir) / "at").string() : o.out;
     hp::write_folder_atomically(out, o.force, [&](const std::filesystem::path& tmp) {
       hp::write_eo_csv(tmp / "eo.csv", r.eo, hp::frame_note(p));
@@ -191,18 +191,11 @@ int run_at_command(const AtCommandOptions& o) {
         "  %zu images, %zu image points, %zu control points, %zu check points; sigma0 %.3f um "
         "(redundancy %ld); %.3f s\n",
         r.summary.images, r.summary.image_points, r.summary.control_points, r.checkpoints.size(),
-        r.solution.sigma0_um, r.solution.redundancy,
-        std::chrono::duration<double>(t1 - t0).count());
+        r.solution.sigma0_um, r.solution.redundancy, seconds(t0, t1));
     if (!r.checkpoints.empty()) std::printf("%s", hc::format_summary_table(r.summary).c_str());
-    std::printf("-> %s\n", out.c_str());
+    print_written(out);
     return 0;
-  } catch (const hp::ProjectError& e) {
-    std::fprintf(stderr, "%s: %s\n", me, e.what());
-    return selection_error ? 2 : 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: %s\n", me, e.what());
-    return 1;
-  }
+  });
 }
 
 }  // namespace

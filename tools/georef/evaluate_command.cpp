@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "georef/command_tail.hpp"
 #include "georef/host/calibration/at.hpp"
 #include "georef/host/calibration/evaluate.hpp"
 #include "georef/host/calibration/report.hpp"
@@ -28,22 +29,20 @@ struct EvaluateOptions {
 int run_evaluate(const EvaluateOptions& o) {
   const char* me = "georef evaluate";
   std::vector<std::string> control;
-  try {
-    if (o.calibration.empty()) throw hp::ProjectError("--calibration FILE is required");
-    if (!o.control.empty()) control = hp::parse_id_list(o.control, "--control");
-  } catch (const hp::ProjectError& e) {
-    std::fprintf(stderr, "%s: %s\n", me, e.what());
-    return 2;
-  }
+  if (const auto rc = check_or_exit(me, 2, [&] {
+        if (o.calibration.empty()) throw hp::ProjectError("--calibration FILE is required");
+        if (!o.control.empty()) control = hp::parse_id_list(o.control, "--control");
+      }))
+    return *rc;
   bool selection_error = false;
-  try {
-    const auto t0 = std::chrono::steady_clock::now();
+  return run_or_exit(me, selection_error, [&] {
+    const auto t0 = CommandClock::now();
     const hp::Calibration cal = hp::read_calibration_json(o.calibration);
     const hc::SelectedProject sp =
         hc::read_selected_project(o.dir, {}, {}, control, &selection_error);
     const std::string method = cal.method.empty() ? "evaluate" : cal.method;
     const hc::Evaluation ev = hc::evaluate(sp.full, cal, method);
-    const auto t1 = std::chrono::steady_clock::now();
+    const auto t1 = CommandClock::now();
 
     hc::ReportInput report;
     report.title = "georef evaluate: " + o.calibration + " on " + o.dir;
@@ -65,20 +64,9 @@ int run_evaluate(const EvaluateOptions& o) {
       hp::write_file_atomically(tmp / "report.html", hc::format_report_html(report));
     });
     for (const std::string& w : ev.warnings) std::printf("warning: %s\n", w.c_str());
-    std::printf("%s", hc::format_calibration_text(cal).c_str());
-    std::printf("evaluation on %zu images, %zu check points: sigma0 %.3f um (%.3f s)\n",
-                sp.full.images.size(), ev.checkpoints.size(), ev.sigma0_um,
-                std::chrono::duration<double>(t1 - t0).count());
-    std::printf("%s", hc::format_summary_table(ev.summary).c_str());
-    std::printf("-> %s\n", out.c_str());
+    print_evaluation_tail(cal, ev, sp.full.images.size(), seconds(t0, t1), out);
     return 0;
-  } catch (const hp::ProjectError& e) {
-    std::fprintf(stderr, "%s: %s\n", me, e.what());
-    return selection_error ? 2 : 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: %s\n", me, e.what());
-    return 1;
-  }
+  });
 }
 
 }  // namespace

@@ -30,19 +30,74 @@ const std::vector<std::string>& calibration_parameter_names() {
   return names;
 }
 
-TwoStepResult two_step(const hp::Project& project, const AtResult& at,
-                       const TwoStepOptions& options) {
+namespace {
+
+// What the set-up gives the solve and the covariance: per AT image the weight matrix, the
+// transformation T of the AT's EO covariance into the discrepancy's, the navigation's part of
+// the discrepancy's covariance and its factor F diag(sigma).
+struct Weights {
+  std::vector<Matrix6d> W, T_of, cov_nav, F_sigma;
+  bool every_image_has_nav_sigmas = true;
+  Matrix6d Ninv;  // (sum of W)^-1
+};
+
+// The navigation's part of image discrepancy d: F diag(nav_sigma), F the effect of the IMU's
+// position error (east, north, up) and attitude error on d.
+Matrix6d navigation_factor(const hp::Project& project, const hp::Image& im,
+                           const ImageDiscrepancy& d, const Eigen::Matrix3d& R_b_L,
+                           const std::array<double, 6>& nav_sigma) {
+  // Position: the IMU position error (east, north, up) enters a_b as -R_b_n P dp_imu, P the
+  // ENU-to-NED permutation. (The attitude error's effect on a_b, |dtheta| |p_c - p_imu| ~
+  // 1e-4 * 0.3 m, is neglected.)
+  const Eigen::Matrix3d R_L_n = project.frame.R_L_n(im.imu.lat_rad, im.imu.lon_rad);
+  Eigen::Matrix3d P_ned_enu;
+  P_ned_enu << 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0;
+  // Attitude: R_n_b(rph + e) = R_n_b exp([E e]x), E the body-frame rate matrix of the
+  // aerospace sequence; in R_b_c_i = R_b_n(nav) R_n_c this is R_b_c exp(-[R_c_b E e]x).
+  const Eigen::Matrix3d E = bundle::rph_rate_matrix(im.rph);
+  Matrix6d F = Matrix6d::Zero();
+  F.topLeftCorner<3, 3>() = -(R_b_L * R_L_n) * P_ned_enu;
+  F.bottomRightCorner<3, 3>() = -d.R_b_c.transpose() * E;
+  for (int c = 0; c < 6; ++c) F.col(c) *= nav_sigma[static_cast<std::size_t>(c)];
+  return F;
+}
+
+// The weight matrix of a discrepancy: its inverse variances (diagonal) or the inverse of its
+// covariance (full).
+Matrix6d weight_of(const ImageDiscrepancy& d, const hp::Image& im, TwoStepWeights weights) {
+  Matrix6d W;
+  if (weights == TwoStepWeights::diagonal) {
+    W = Matrix6d::Zero();
+    for (int k = 0; k < 6; ++k) {
+      if (!(d.cov(k, k) > 0.0)) {
+        throw CalibrationError("two-step: image '" + im.id + "' has a zero EO variance");
+      }
+      W(k, k) = 1.0 / d.cov(k, k);
+    }
+  } else {
+    Eigen::LDLT<Matrix6d> ldlt(d.cov);
+    if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) {
+      throw CalibrationError("two-step: image '" + im.id +
+                             "' has an EO covariance that is not positive definite");
+    }
+    W = ldlt.solve(Matrix6d::Identity());
+    W = 0.5 * (W + W.transpose()).eval();
+  }
+  return W;
+}
+
+// Set-up: every image's discrepancy (the AT's camera EO against the navigation) with its
+// covariance (the AT's, and with navigation_covariance the navigation's) and weight.
+Weights set_up(const hp::Project& project, const AtResult& at, const TwoStepOptions& options,
+               TwoStepResult& r) {
   const bundle::Solution& s = at.solution;
   const std::size_t n = s.poses.size();
-  if (n < 2) throw CalibrationError("two-step: the AT has fewer than 2 images");
-  if (s.cov_pose.size() != n) throw CalibrationError("two-step: the AT has no EO covariances");
-
-  TwoStepResult r;
-  r.weights = options.weights;
-  r.navigation_covariance = options.navigation_covariance;
   r.images.resize(n);
-  std::vector<Matrix6d> W(n), T_of(n), cov_nav(n, Matrix6d::Zero()), F_sigma(n, Matrix6d::Zero());
-  bool every_image_has_nav_sigmas = true;
+  Weights w;
+  w.W.resize(n);
+  w.T_of.resize(n);
+  w.cov_nav.assign(n, Matrix6d::Zero());
+  w.F_sigma.assign(n, Matrix6d::Zero());
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t pi = at.at.project_image[i];
     const hp::Image& im = project.images[pi];
@@ -59,7 +114,7 @@ TwoStepResult two_step(const hp::Project& project, const AtResult& at,
     T.topLeftCorner<3, 3>() = R_b_L;
     T.bottomRightCorner<3, 3>().setIdentity();
     d.cov = T * s.cov_pose[i] * T.transpose();
-    T_of[i] = T;
+    w.T_of[i] = T;
     // The navigation's sigmas: the model's (row sigmas where it takes them), else nav.csv's.
     std::optional<std::array<double, 6>> nav_sigma;  // east, north, up (m); roll, pitch, heading
     if (options.navigation_model) {
@@ -67,50 +122,27 @@ TwoStepResult two_step(const hp::Project& project, const AtResult& at,
     } else if (im.sigmas) {
       nav_sigma = navigation_sigma(im, NavigationErrorModel{});  // the row's, row_sigmas on
     }
-    every_image_has_nav_sigmas = every_image_has_nav_sigmas && nav_sigma.has_value();
+    w.every_image_has_nav_sigmas = w.every_image_has_nav_sigmas && nav_sigma.has_value();
     if (options.navigation_covariance && nav_sigma) {
-      // Position: the IMU position error (east, north, up) enters a_b as -R_b_n P dp_imu, P the
-      // ENU-to-NED permutation. (The attitude error's effect on a_b, |dtheta| |p_c - p_imu| ~
-      // 1e-4 * 0.3 m, is neglected.)
-      const Eigen::Matrix3d R_L_n = project.frame.R_L_n(im.imu.lat_rad, im.imu.lon_rad);
-      Eigen::Matrix3d P_ned_enu;
-      P_ned_enu << 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1.0;
-      // Attitude: R_n_b(rph + e) = R_n_b exp([E e]x), E the body-frame rate matrix of the
-      // aerospace sequence; in R_b_c_i = R_b_n(nav) R_n_c this is R_b_c exp(-[R_c_b E e]x).
-      const Eigen::Matrix3d E = bundle::rph_rate_matrix(im.rph);
-      Matrix6d F = Matrix6d::Zero();
-      F.topLeftCorner<3, 3>() = -(R_b_L * R_L_n) * P_ned_enu;
-      F.bottomRightCorner<3, 3>() = -d.R_b_c.transpose() * E;
-      for (int c = 0; c < 6; ++c) F.col(c) *= (*nav_sigma)[static_cast<std::size_t>(c)];
-      F_sigma[i] = F;
-      cov_nav[i] = F * F.transpose();
-      d.cov += cov_nav[i];
+      const Matrix6d F = navigation_factor(project, im, d, R_b_L, *nav_sigma);
+      w.F_sigma[i] = F;
+      w.cov_nav[i] = F * F.transpose();
+      d.cov += w.cov_nav[i];
     }
     d.cov = 0.5 * (d.cov + d.cov.transpose()).eval();
-    if (options.weights == TwoStepWeights::diagonal) {
-      W[i] = Matrix6d::Zero();
-      for (int k = 0; k < 6; ++k) {
-        if (!(d.cov(k, k) > 0.0)) {
-          throw CalibrationError("two-step: image '" + im.id + "' has a zero EO variance");
-        }
-        W[i](k, k) = 1.0 / d.cov(k, k);
-      }
-    } else {
-      Eigen::LDLT<Matrix6d> ldlt(d.cov);
-      if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) {
-        throw CalibrationError("two-step: image '" + im.id +
-                               "' has an EO covariance that is not positive definite");
-      }
-      W[i] = ldlt.solve(Matrix6d::Identity());
-      W[i] = 0.5 * (W[i] + W[i].transpose()).eval();
-    }
+    w.W[i] = weight_of(d, im, options.weights);
   }
   Matrix6d N = Matrix6d::Zero();
-  for (const Matrix6d& w : W) N += w;
+  for (const Matrix6d& wi : w.W) N += wi;
   const Eigen::LDLT<Matrix6d> Nf(N);
-  const Matrix6d Ninv = Nf.solve(Matrix6d::Identity());
+  w.Ninv = Nf.solve(Matrix6d::Identity());
+  return w;
+}
 
-  // Weighted mean; the rotation on the group (start: the first image's boresight).
+// Solve: the weighted mean of the discrepancies, the rotation on the group (start: the first
+// image's boresight); then every image's residual.
+void solve_mean(const Weights& w, const TwoStepOptions& options, TwoStepResult& r) {
+  const std::size_t n = r.images.size();
   Eigen::Matrix3d R_ref = r.images[0].R_b_c;
   Eigen::Vector3d lever = Eigen::Vector3d::Zero();
   for (r.iterations = 1; r.iterations <= options.max_iterations; ++r.iterations) {
@@ -119,9 +151,9 @@ TwoStepResult two_step(const hp::Project& project, const AtResult& at,
       Vector6d di;
       di.head<3>() = r.images[i].lever_b_m;
       di.tail<3>() = bundle::rotation_log(R_ref.transpose() * r.images[i].R_b_c);
-      b += W[i] * di;
+      b += w.W[i] * di;
     }
-    const Vector6d x = Ninv * b;
+    const Vector6d x = w.Ninv * b;
     lever = x.head<3>();
     R_ref = R_ref * bundle::rotation_exp(x.tail<3>());
     if (x.tail<3>().norm() < options.tolerance_rad) {
@@ -136,43 +168,55 @@ TwoStepResult two_step(const hp::Project& project, const AtResult& at,
     d.residual.head<3>() = d.lever_b_m - lever;
     d.residual.tail<3>() = bundle::rotation_log(R_ref.transpose() * d.R_b_c);
   }
+}
 
-  // Variance factors and the covariance of the estimate.
+// Variance factors and the covariance of the estimate with independent images.
+void independent_covariance(const Weights& w, const TwoStepOptions& options, TwoStepResult& r) {
+  const std::size_t n = r.images.size();
   const double dof = static_cast<double>(n - 1);
   if (options.weights == TwoStepWeights::diagonal) {
     for (int k = 0; k < 6; ++k) {
       double sum = 0.0;
       for (std::size_t i = 0; i < n; ++i) {
-        sum += W[i](k, k) * r.images[i].residual[k] * r.images[i].residual[k];
+        sum += w.W[i](k, k) * r.images[i].residual[k] * r.images[i].residual[k];
       }
       r.variance_factor[k] = sum / dof;
     }
     const Vector6d sk = r.variance_factor.cwiseSqrt();
     r.cov.setZero();
     for (std::size_t i = 0; i < n; ++i) {
-      const Matrix6d A = Ninv * W[i];
+      const Matrix6d A = w.Ninv * w.W[i];
       const Matrix6d C = sk.asDiagonal() * r.images[i].cov * sk.asDiagonal();
       r.cov += A * C * A.transpose();
     }
   } else {
     double sum = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
-      sum += r.images[i].residual.dot(W[i] * r.images[i].residual);
+      sum += r.images[i].residual.dot(w.W[i] * r.images[i].residual);
     }
     r.variance_factor.setConstant(sum / (6.0 * dof));
-    r.cov = r.variance_factor[0] * Ninv;
+    r.cov = r.variance_factor[0] * w.Ninv;
   }
+}
+
+// Covariance: the variance factors, then the propagated covariance where the AT kept its factor
+// and the navigation's sigmas are known, and the cross-image terms of correlated navigation.
+void covariance(const AtResult& at, const Weights& w, const TwoStepOptions& options,
+                TwoStepResult& r) {
+  const bundle::Solution& s = at.solution;
+  const std::size_t n = r.images.size();
+  independent_covariance(w, options, r);
   // Propagated: x = sum_i A_i d_i, A_i = N^-1 W_i, with the AT's joint covariance (cross-image
   // terms included, from the kept factor) and the navigation's a priori sigmas.
   r.covariance = TwoStepCovariance::independent_images;
   if (options.propagate_covariance && s.pose_functional_covariance &&
-      options.navigation_covariance && every_image_has_nav_sigmas) {
+      options.navigation_covariance && w.every_image_has_nav_sigmas) {
     Eigen::MatrixXd G(static_cast<Eigen::Index>(6 * n), 6);
     Matrix6d cov = Matrix6d::Zero();
     for (std::size_t i = 0; i < n; ++i) {
-      const Matrix6d A = Ninv * W[i];
-      G.middleRows<6>(static_cast<Eigen::Index>(6 * i)) = (A * T_of[i]).transpose();
-      cov += A * cov_nav[i] * A.transpose();
+      const Matrix6d A = w.Ninv * w.W[i];
+      G.middleRows<6>(static_cast<Eigen::Index>(6 * i)) = (A * w.T_of[i]).transpose();
+      cov += A * w.cov_nav[i] * A.transpose();
     }
     r.cov = cov + (*s.pose_functional_covariance)(G);
     r.covariance = TwoStepCovariance::propagated;
@@ -183,13 +227,13 @@ TwoStepResult two_step(const hp::Project& project, const AtResult& at,
   // H_k = B_k + H_(k-1) diag(rho_k) sums B_j R_jk over j <= k, and the cross terms are
   // sum_k (B_k H_k^T + H_k B_k^T - 2 B_k B_k^T).
   if (options.navigation_model && options.navigation_model->correlated() &&
-      options.navigation_covariance && every_image_has_nav_sigmas) {
+      options.navigation_covariance && w.every_image_has_nav_sigmas) {
     std::vector<double> times(n);
     for (std::size_t i = 0; i < n; ++i) times[i] = r.images[i].time_s;
     const std::vector<ChainLink> links = navigation_chains(times, *options.navigation_model);
     Matrix6d H = Matrix6d::Zero(), cross = Matrix6d::Zero();
     for (const ChainLink& link : links) {
-      const Matrix6d B = Ninv * W[link.item] * F_sigma[link.item];
+      const Matrix6d B = w.Ninv * w.W[link.item] * w.F_sigma[link.item];
       if (link.previous == ChainLink::npos) {
         H = B;
       } else {
@@ -202,14 +246,18 @@ TwoStepResult two_step(const hp::Project& project, const AtResult& at,
     r.cov += cross;
   }
   r.cov = 0.5 * (r.cov + r.cov.transpose()).eval();
+}
 
-  // To docs/project-folder.md's order and omega/phi/kappa: [opk; lever] = P [lever; dtheta].
+// Results: to docs/project-folder.md's order and omega/phi/kappa: [opk; lever] = P [lever;
+// dtheta], with the sigmas and correlations.
+void results(TwoStepResult& r) {
   const Eigen::Matrix3d J = bundle::opk_jacobian(r.R_b_c);
   Eigen::Matrix<double, 6, 6> P = Eigen::Matrix<double, 6, 6>::Zero();
   P.topRightCorner<3, 3>() = J;
   P.bottomLeftCorner<3, 3>().setIdentity();
   const Eigen::Matrix<double, 6, 6> C = P * r.cov * P.transpose();
   const core::OmegaPhiKappa opk = core::opk_from_R(r.R_b_c);
+  const Eigen::Vector3d& lever = r.lever_b_m;
   r.value = {opk.omega_rad, opk.phi_rad, opk.kappa_rad, lever.x(), lever.y(), lever.z()};
   for (int k = 0; k < 6; ++k) r.sigma[static_cast<std::size_t>(k)] = std::sqrt(C(k, k));
   for (int a = 0; a < 6; ++a) {
@@ -218,6 +266,24 @@ TwoStepResult two_step(const hp::Project& project, const AtResult& at,
       r.correlation(a, b) = a == b ? 1.0 : (den > 0.0 ? C(a, b) / den : 0.0);
     }
   }
+}
+
+}  // namespace
+
+TwoStepResult two_step(const hp::Project& project, const AtResult& at,
+                       const TwoStepOptions& options) {
+  const bundle::Solution& s = at.solution;
+  const std::size_t n = s.poses.size();
+  if (n < 2) throw CalibrationError("two-step: the AT has fewer than 2 images");
+  if (s.cov_pose.size() != n) throw CalibrationError("two-step: the AT has no EO covariances");
+
+  TwoStepResult r;
+  r.weights = options.weights;
+  r.navigation_covariance = options.navigation_covariance;
+  const Weights w = set_up(project, at, options, r);
+  solve_mean(w, options, r);
+  covariance(at, w, options, r);
+  results(r);
   return r;
 }
 

@@ -257,6 +257,336 @@ std::string json_string(const std::string& s) {
   return nlohmann::json(s).dump();
 }
 
+// --- the steps of simulate ----------------------------------------------------------------------
+
+// One pass of the flight plan.
+struct PassPlan {
+  bool cross;
+  int line;
+  int sign;  // +1: toward east / north
+};
+
+// Set-up: the origin, the local frame, the mount and the block's geometry (base, line spacing,
+// flying height).
+void set_up(const SimulationConfig& config, Simulation& sim) {
+  const BlockDesign& d = config.design;
+  const InteriorOrientation& io = config.camera.io;
+  sim.origin.lat_deg = d.origin_lat_deg;
+  sim.origin.lon_deg = d.origin_lon_deg;
+  sim.origin.source = OriginSource::project_json;
+  if (const core::ConfigCheck c =
+          sim.frame.configure(deg_to_rad(d.origin_lat_deg), deg_to_rad(d.origin_lon_deg));
+      !c.ok()) {
+    throw ProjectError(std::string("origin: ") + c.field + ": expected " + c.expected);
+  }
+  if (const core::ConfigCheck c = sim.mount.configure(config.mount); !c.ok()) {
+    throw ProjectError(std::string("mount: ") + c.field + ": expected " + c.expected);
+  }
+  const double footprint_m = io.format_w_mm * 1e-3 * d.scale;
+  sim.base_m = footprint_m * (1.0 - d.forward_overlap);
+  sim.line_spacing_m = footprint_m * (1.0 - d.side_overlap);
+  sim.flying_height_m = d.terrain_h_m + d.scale * io.focal_mm * 1e-3;
+}
+
+// The passes in flight order: cross lines forth, east-west lines (the first ew_repeated of
+// them back and forth), cross lines back in reverse order.
+std::vector<PassPlan> flight_plan(const BlockDesign& d) {
+  std::vector<PassPlan> plan;
+  for (int i = 0; i < d.cross_lines; ++i) plan.push_back({true, i, i % 2 == 0 ? +1 : -1});
+  int sign = +1;
+  for (int j = 0; j < d.ew_lines; ++j) {
+    const int passes = j < d.ew_repeated ? 2 : 1;
+    for (int k = 0; k < passes; ++k) {
+      plan.push_back({false, j, sign});
+      sign = -sign;
+    }
+  }
+  if (d.cross_both_directions) {
+    for (int i = d.cross_lines - 1; i >= 0; --i) plan.push_back({true, i, i % 2 == 0 ? -1 : +1});
+  }
+  return plan;
+}
+
+// The passes of the plan: their lines, times (turns between them), crab from the wind and
+// wander phases (geo, in flight order).
+std::vector<Pass> fly_passes(const BlockDesign& d, const Simulation& sim,
+                             const std::vector<PassPlan>& plan, double dt, Rng& geo) {
+  const double wind_to = geo.uniform(0.0, kTwoPi);  // azimuth the wind blows toward
+  const double ew_half = 0.5 * (d.ew_images - 1) * sim.base_m;
+  const double ns_half = 0.5 * (d.cross_images - 1) * sim.base_m;
+  std::vector<Pass> passes;
+  double t = d.start_time_s;
+  for (std::size_t s = 0; s < plan.size(); ++s) {
+    const PassPlan& pl = plan[s];
+    Pass p;
+    if (pl.cross) {
+      const double x = d.cross_lines == 1 ? 0.0
+                                          : -0.45 * d.field_w_m +
+                                                pl.line * 0.9 * d.field_w_m / (d.cross_lines - 1);
+      p.dir = Eigen::Vector2d(0.0, pl.sign);
+      p.start = Eigen::Vector2d(x, -pl.sign * ns_half);
+      p.images = d.cross_images;
+    } else {
+      const double y = (pl.line - 0.5 * (d.ew_lines - 1)) * sim.line_spacing_m;
+      p.dir = Eigen::Vector2d(pl.sign, 0.0);
+      p.start = Eigen::Vector2d(-pl.sign * ew_half, y);
+      p.images = d.ew_images;
+    }
+    p.left = Eigen::Vector2d(-p.dir.y(), p.dir.x());
+    if (s > 0) t += d.turn_s + geo.uniform(0.0, 60.0);
+    p.t0 = t;
+    t += (p.images - 1) * dt;
+    // Crab from the wind: heading is the azimuth of the air velocity (ground velocity - wind).
+    const double track = std::atan2(p.dir.x(), p.dir.y());  // azimuth from north (L ~ n here)
+    const double an = d.speed_mps * std::cos(track) - d.wind_mps * std::cos(wind_to);
+    const double ae = d.speed_mps * std::sin(track) - d.wind_mps * std::sin(wind_to);
+    p.crab_rad = core::wrap_pi(std::atan2(ae, an) - track);
+    Wander& w = p.w;
+    w.lateral_phase = geo.uniform(0.0, kTwoPi);
+    w.vertical_phase = geo.uniform(0.0, kTwoPi);
+    w.roll1_phase = geo.uniform(0.0, kTwoPi);
+    w.roll2_phase = geo.uniform(0.0, kTwoPi);
+    w.pitch1_phase = geo.uniform(0.0, kTwoPi);
+    w.crab1_phase = geo.uniform(0.0, kTwoPi);
+    passes.push_back(p);
+  }
+  if (t > 604800.0)
+    throw ProjectError("block design: the flight runs past the end of the GPS week");
+  return passes;
+}
+
+// The images of every pass: the true IMU state and camera EO, and the navigation's sample (the
+// sync offset applied; its errors are added by add_navigation_errors).
+void take_images(const SimulationConfig& config, const std::vector<PassPlan>& plan,
+                 const std::vector<Pass>& passes, double dt, Simulation& sim) {
+  const Trajectory traj(sim.frame, sim.flying_height_m, config.design.speed_mps);
+  const double offset_s = config.sync_offset_ms * 1e-3;
+  for (std::size_t s = 0; s < passes.size(); ++s) {
+    const Pass& p = passes[s];
+    SimStrip strip;
+    strip.number = static_cast<int>(s) + 1;
+    strip.cross = plan[s].cross;
+    strip.line = plan[s].line;
+    strip.direction = strip.cross ? (plan[s].sign > 0 ? 'N' : 'S') : (plan[s].sign > 0 ? 'E' : 'W');
+    strip.first_image = sim.images.size();
+    strip.images = static_cast<std::size_t>(p.images);
+    strip.crab_deg = rad_to_deg(p.crab_rad);
+    for (int k = 0; k < p.images; ++k) {
+      SimImage im;
+      im.id = std::to_string(sim.images.size() + 1);
+      im.strip = strip.number;
+      im.time_s = p.t0 + k * dt;
+      const ImuState truth = traj.state(p, im.time_s);
+      im.imu = truth.imu;
+      im.imu_L = truth.p_L;
+      im.rph = truth.rph;
+      im.v_n_mps = truth.v_n;
+      im.omega_b_radps = truth.omega_b;
+      im.camera =
+          core::camera_pose_local(sim.frame, im.imu, core::R_n_b_from_rph(im.rph), sim.mount);
+      im.camera_geodetic = sim.frame.geodetic_from_local(im.camera.p_c_L);
+      im.camera_opk = core::opk_from_R(im.camera.R_L_c);
+      // The navigation's sample for this exposure (errors are added below).
+      const ImuState sampled = offset_s == 0.0 ? truth : traj.state(p, im.time_s + offset_s);
+      im.nav.id = im.id;
+      im.nav.time_s = im.time_s;
+      im.nav.imu = sampled.imu;
+      im.nav.rph = sampled.rph;
+      im.nav.strip = strip.number;
+      im.nav.v_n_mps = sampled.v_n;
+      im.nav.omega_b_radps = sampled.omega_b;
+      sim.images.push_back(std::move(im));
+    }
+    sim.strips.push_back(strip);
+  }
+}
+
+// Navigation errors: first-order Gauss-Markov per component along the whole recording.
+void add_navigation_errors(const SimulationConfig& config, Simulation& sim) {
+  Rng rng(config.seed, kNav);
+  const std::array<double, 6> sigma{config.nav_position_sigma_m[0],
+                                    config.nav_position_sigma_m[1],
+                                    config.nav_position_sigma_m[2],
+                                    mgon_to_rad(config.nav_attitude_sigma_mgon[0]),
+                                    mgon_to_rad(config.nav_attitude_sigma_mgon[1]),
+                                    mgon_to_rad(config.nav_attitude_sigma_mgon[2])};
+  const bool all_sigmas = std::all_of(sigma.begin(), sigma.end(), [](double s) { return s > 0.0; });
+  std::array<double, 6> e{};
+  for (std::size_t i = 0; i < sim.images.size(); ++i) {
+    SimImage& im = sim.images[i];
+    const double dt = i == 0 ? 0.0 : im.time_s - sim.images[i - 1].time_s;
+    const double T_attitude = config.nav_attitude_correlation_s > 0.0
+                                  ? config.nav_attitude_correlation_s
+                                  : config.nav_correlation_s;
+    for (std::size_t c = 0; c < 6; ++c) {
+      const double rho =
+          i == 0 ? 0.0 : std::exp(-dt / (c < 3 ? config.nav_correlation_s : T_attitude));
+      const double q = std::sqrt(1.0 - rho * rho);
+      e[c] = rho * e[c] + q * sigma[c] * rng.normal();
+    }
+    im.nav_error = e;
+    const Eigen::Vector3d enu(e[0] + config.gnss_bias_m[0], e[1] + config.gnss_bias_m[1],
+                              e[2] + config.gnss_bias_m[2]);
+    if (!enu.isZero(0.0)) im.nav.imu = shifted(im.nav.imu, enu);
+    im.nav.rph.roll_rad = core::wrap_pi(im.nav.rph.roll_rad + e[3]);
+    im.nav.rph.pitch_rad += e[4];
+    im.nav.rph.heading_rad = core::wrap_two_pi(im.nav.rph.heading_rad + e[5]);
+    if (all_sigmas) {
+      im.nav.sigmas = NavSigmas{sigma[1], sigma[0], sigma[2], sigma[3], sigma[4], sigma[5]};
+    }
+  }
+}
+
+// Points: AGCP, NGCP over the field, tie points over the east-west block; each in >= 2 images
+// (geo, after the passes). Returns each point's sightings.
+std::vector<std::vector<Sighting>> place_points(const SimulationConfig& config, Rng& geo,
+                                                Simulation& sim) {
+  const BlockDesign& d = config.design;
+  const InteriorOrientation& io = config.camera.io;
+  const double footprint_m = io.format_w_mm * 1e-3 * d.scale;
+  const ImageGrid grid(sim.images, 0.75 * footprint_m + 300.0);
+  const auto make_point = [&](double x, double y) {
+    SimPoint pt;
+    pt.geodetic = sim.frame.geodetic_from_local(Eigen::Vector3d(x, y, 0.0));
+    pt.geodetic.h_ell_m = terrain_h(d, x, y);
+    pt.p_L = sim.frame.local_from_geodetic(pt.geodetic);
+    pt.surveyed = pt.geodetic;
+    return pt;
+  };
+  std::vector<std::vector<Sighting>> seen;
+  const auto place = [&](PointKind kind, int count, double half_w, double half_h) {
+    int made = 0;
+    const long long limit = 100ll * count + 1000;
+    for (long long attempt = 0; made < count; ++attempt) {
+      if (attempt > limit) {
+        throw ProjectError(std::string("block design: cannot place the ") + to_string(kind) +
+                           " points in two images each");
+      }
+      SimPoint pt = make_point(geo.uniform(-half_w, half_w), geo.uniform(-half_h, half_h));
+      std::vector<Sighting> s = sightings(grid, sim.images, io, pt.p_L);
+      if (s.size() < 2) continue;
+      pt.kind = kind;
+      ++made;
+      const char prefix = kind == PointKind::tie ? 'T' : kind == PointKind::agcp ? 'A' : 'N';
+      pt.id = padded_id(prefix, static_cast<std::size_t>(made), static_cast<std::size_t>(count));
+      pt.observations = s.size();
+      sim.points.push_back(std::move(pt));
+      seen.push_back(std::move(s));
+    }
+  };
+  place(PointKind::agcp, d.agcp, 0.5 * d.field_w_m, 0.5 * d.field_h_m);
+  place(PointKind::ngcp, d.ngcp, 0.5 * d.field_w_m, 0.5 * d.field_h_m);
+  // Tie points anywhere in the block's coverage (the bounding box of the projection centres,
+  // widened by 0.4 footprint), so that every image has some.
+  double tie_half_w = 0.0, tie_half_h = 0.0;
+  for (const SimImage& im : sim.images) {
+    tie_half_w = std::max(tie_half_w, std::abs(im.camera.p_c_L.x()));
+    tie_half_h = std::max(tie_half_h, std::abs(im.camera.p_c_L.y()));
+  }
+  place(PointKind::tie, d.tie_points, tie_half_w + 0.4 * footprint_m,
+        tie_half_h + 0.4 * footprint_m);
+  return seen;
+}
+
+// Control: the AGCP nearest to the nodes of a regular grid over the field.
+void choose_control(const BlockDesign& d, Simulation& sim) {
+  if (d.control <= 0) return;
+  const int nx =
+      std::max(1, static_cast<int>(std::lround(std::sqrt(d.control * d.field_w_m / d.field_h_m))));
+  const int ny = (d.control + nx - 1) / nx;
+  int chosen = 0;
+  for (int iy = 0; iy < ny && chosen < d.control; ++iy) {
+    for (int ix = 0; ix < nx && chosen < d.control; ++ix) {
+      const double x = -0.5 * d.field_w_m + (ix + 0.5) * d.field_w_m / nx;
+      const double y = -0.5 * d.field_h_m + (iy + 0.5) * d.field_h_m / ny;
+      std::size_t best = Point::npos;
+      double best_d2 = 0.0;
+      for (std::size_t i = 0; i < static_cast<std::size_t>(d.agcp); ++i) {
+        if (sim.points[i].control) continue;
+        const double d2 =
+            std::pow(sim.points[i].p_L.x() - x, 2) + std::pow(sim.points[i].p_L.y() - y, 2);
+        if (best == Point::npos || d2 < best_d2) {
+          best = i;
+          best_d2 = d2;
+        }
+      }
+      sim.points[best].control = true;
+      ++chosen;
+    }
+  }
+}
+
+// Survey noise of the ground points.
+void add_survey_noise(const SimulationConfig& config, Simulation& sim) {
+  Rng rng(config.seed, kSurvey);
+  for (SimPoint& pt : sim.points) {
+    if (pt.kind == PointKind::tie) continue;
+    const std::array<double, 2>& s =
+        pt.kind == PointKind::agcp ? config.agcp_sigma_m : config.ngcp_sigma_m;
+    pt.sigma_en_m = s[0];
+    pt.sigma_u_m = s[1];
+    pt.survey_error_enu_m = {s[0] * rng.normal(), s[0] * rng.normal(), s[1] * rng.normal()};
+    const Eigen::Vector3d e(pt.survey_error_enu_m[0], pt.survey_error_enu_m[1],
+                            pt.survey_error_enu_m[2]);
+    if (!e.isZero(0.0)) pt.surveyed = shifted(pt.geodetic, e);
+  }
+}
+
+// Observations, sorted by image then point, with image noise.
+void observe(const SimulationConfig& config, const std::vector<std::vector<Sighting>>& seen,
+             Simulation& sim) {
+  std::size_t total = 0;
+  for (const auto& s : seen) total += s.size();
+  sim.observations.reserve(total);
+  for (std::size_t p = 0; p < seen.size(); ++p) {
+    for (const Sighting& s : seen[p]) {
+      SimObservation o;
+      o.image = s.image;
+      o.point = static_cast<std::uint32_t>(p);
+      o.x_true_mm = o.x_mm = s.x_mm;
+      o.y_true_mm = o.y_mm = s.y_mm;
+      sim.observations.push_back(o);
+    }
+  }
+  std::sort(sim.observations.begin(), sim.observations.end(),
+            [](const SimObservation& a, const SimObservation& b) {
+              return a.image != b.image ? a.image < b.image : a.point < b.point;
+            });
+  Rng noise(config.seed, kImage);
+  const double sigma_mm = config.image_sigma_um * 1e-3;
+  if (sigma_mm > 0.0) {
+    for (SimObservation& o : sim.observations) {
+      o.x_mm += sigma_mm * noise.normal();
+      o.y_mm += sigma_mm * noise.normal();
+    }
+  }
+}
+
+// Blunders: blunder_fraction of the observations, drawn without replacement.
+void add_blunders(const SimulationConfig& config, Simulation& sim) {
+  const auto n_blunders = static_cast<std::size_t>(
+      std::llround(config.blunder_fraction * static_cast<double>(sim.observations.size())));
+  if (n_blunders == 0) return;
+  Rng rng(config.seed, kBlunder);
+  std::vector<std::uint32_t> index(sim.observations.size());
+  std::iota(index.begin(), index.end(), 0u);
+  for (std::size_t i = 0; i < n_blunders; ++i) {
+    const std::size_t j = i + static_cast<std::size_t>(rng.below(index.size() - i));
+    std::swap(index[i], index[j]);
+  }
+  std::sort(index.begin(), index.begin() + static_cast<std::ptrdiff_t>(n_blunders));
+  for (std::size_t i = 0; i < n_blunders; ++i) {
+    SimObservation& o = sim.observations[index[i]];
+    const double size = rng.uniform(config.blunder_um[0], config.blunder_um[1]);
+    const double angle = rng.uniform(0.0, kTwoPi);
+    SimBlunder b{o.image, o.point, size * std::cos(angle), size * std::sin(angle)};
+    o.x_mm += b.dx_um * 1e-3;
+    o.y_mm += b.dy_um * 1e-3;
+    o.blunder = true;
+    sim.blunders.push_back(b);
+  }
+}
+
 }  // namespace
 
 const char* to_string(PointKind kind) {
@@ -384,306 +714,18 @@ Simulation simulate(const SimulationConfig& config) {
   if (const std::string e = check_config(config); !e.empty()) throw ProjectError(e);
   Simulation sim;
   sim.config = config;
-  const BlockDesign& d = config.design;
-  const InteriorOrientation& io = config.camera.io;
-  sim.origin.lat_deg = d.origin_lat_deg;
-  sim.origin.lon_deg = d.origin_lon_deg;
-  sim.origin.source = OriginSource::project_json;
-  if (const core::ConfigCheck c =
-          sim.frame.configure(deg_to_rad(d.origin_lat_deg), deg_to_rad(d.origin_lon_deg));
-      !c.ok()) {
-    throw ProjectError(std::string("origin: ") + c.field + ": expected " + c.expected);
-  }
-  if (const core::ConfigCheck c = sim.mount.configure(config.mount); !c.ok()) {
-    throw ProjectError(std::string("mount: ") + c.field + ": expected " + c.expected);
-  }
-
-  const double footprint_m = io.format_w_mm * 1e-3 * d.scale;
-  sim.base_m = footprint_m * (1.0 - d.forward_overlap);
-  sim.line_spacing_m = footprint_m * (1.0 - d.side_overlap);
-  sim.flying_height_m = d.terrain_h_m + d.scale * io.focal_mm * 1e-3;
-  const double dt = sim.base_m / d.speed_mps;
-
+  set_up(config, sim);
+  const double dt = sim.base_m / config.design.speed_mps;
   Rng geo(config.seed, kGeometry);
-  const double wind_to = geo.uniform(0.0, kTwoPi);  // azimuth the wind blows toward
-
-  // The passes in flight order: cross lines forth, east-west lines (the first ew_repeated of
-  // them back and forth), cross lines back in reverse order.
-  struct Plan {
-    bool cross;
-    int line;
-    int sign;  // +1: toward east / north
-  };
-  std::vector<Plan> plan;
-  for (int i = 0; i < d.cross_lines; ++i) plan.push_back({true, i, i % 2 == 0 ? +1 : -1});
-  int sign = +1;
-  for (int j = 0; j < d.ew_lines; ++j) {
-    const int passes = j < d.ew_repeated ? 2 : 1;
-    for (int k = 0; k < passes; ++k) {
-      plan.push_back({false, j, sign});
-      sign = -sign;
-    }
-  }
-  if (d.cross_both_directions) {
-    for (int i = d.cross_lines - 1; i >= 0; --i) plan.push_back({true, i, i % 2 == 0 ? -1 : +1});
-  }
-
-  const double ew_half = 0.5 * (d.ew_images - 1) * sim.base_m;
-  const double ns_half = 0.5 * (d.cross_images - 1) * sim.base_m;
-  std::vector<Pass> passes;
-  double t = d.start_time_s;
-  for (std::size_t s = 0; s < plan.size(); ++s) {
-    const Plan& pl = plan[s];
-    Pass p;
-    if (pl.cross) {
-      const double x = d.cross_lines == 1 ? 0.0
-                                          : -0.45 * d.field_w_m +
-                                                pl.line * 0.9 * d.field_w_m / (d.cross_lines - 1);
-      p.dir = Eigen::Vector2d(0.0, pl.sign);
-      p.start = Eigen::Vector2d(x, -pl.sign * ns_half);
-      p.images = d.cross_images;
-    } else {
-      const double y = (pl.line - 0.5 * (d.ew_lines - 1)) * sim.line_spacing_m;
-      p.dir = Eigen::Vector2d(pl.sign, 0.0);
-      p.start = Eigen::Vector2d(-pl.sign * ew_half, y);
-      p.images = d.ew_images;
-    }
-    p.left = Eigen::Vector2d(-p.dir.y(), p.dir.x());
-    if (s > 0) t += d.turn_s + geo.uniform(0.0, 60.0);
-    p.t0 = t;
-    t += (p.images - 1) * dt;
-    // Crab from the wind: heading is the azimuth of the air velocity (ground velocity - wind).
-    const double track = std::atan2(p.dir.x(), p.dir.y());  // azimuth from north (L ~ n here)
-    const double an = d.speed_mps * std::cos(track) - d.wind_mps * std::cos(wind_to);
-    const double ae = d.speed_mps * std::sin(track) - d.wind_mps * std::sin(wind_to);
-    p.crab_rad = core::wrap_pi(std::atan2(ae, an) - track);
-    Wander& w = p.w;
-    w.lateral_phase = geo.uniform(0.0, kTwoPi);
-    w.vertical_phase = geo.uniform(0.0, kTwoPi);
-    w.roll1_phase = geo.uniform(0.0, kTwoPi);
-    w.roll2_phase = geo.uniform(0.0, kTwoPi);
-    w.pitch1_phase = geo.uniform(0.0, kTwoPi);
-    w.crab1_phase = geo.uniform(0.0, kTwoPi);
-    passes.push_back(p);
-  }
-  if (t > 604800.0)
-    throw ProjectError("block design: the flight runs past the end of the GPS week");
-
-  // Images: true IMU state, true camera EO.
-  const Trajectory traj(sim.frame, sim.flying_height_m, d.speed_mps);
-  const double offset_s = config.sync_offset_ms * 1e-3;
-  for (std::size_t s = 0; s < passes.size(); ++s) {
-    const Pass& p = passes[s];
-    SimStrip strip;
-    strip.number = static_cast<int>(s) + 1;
-    strip.cross = plan[s].cross;
-    strip.line = plan[s].line;
-    strip.direction = strip.cross ? (plan[s].sign > 0 ? 'N' : 'S') : (plan[s].sign > 0 ? 'E' : 'W');
-    strip.first_image = sim.images.size();
-    strip.images = static_cast<std::size_t>(p.images);
-    strip.crab_deg = rad_to_deg(p.crab_rad);
-    for (int k = 0; k < p.images; ++k) {
-      SimImage im;
-      im.id = std::to_string(sim.images.size() + 1);
-      im.strip = strip.number;
-      im.time_s = p.t0 + k * dt;
-      const ImuState truth = traj.state(p, im.time_s);
-      im.imu = truth.imu;
-      im.imu_L = truth.p_L;
-      im.rph = truth.rph;
-      im.v_n_mps = truth.v_n;
-      im.omega_b_radps = truth.omega_b;
-      im.camera =
-          core::camera_pose_local(sim.frame, im.imu, core::R_n_b_from_rph(im.rph), sim.mount);
-      im.camera_geodetic = sim.frame.geodetic_from_local(im.camera.p_c_L);
-      im.camera_opk = core::opk_from_R(im.camera.R_L_c);
-      // The navigation's sample for this exposure (errors are added below).
-      const ImuState sampled = offset_s == 0.0 ? truth : traj.state(p, im.time_s + offset_s);
-      im.nav.id = im.id;
-      im.nav.time_s = im.time_s;
-      im.nav.imu = sampled.imu;
-      im.nav.rph = sampled.rph;
-      im.nav.strip = strip.number;
-      im.nav.v_n_mps = sampled.v_n;
-      im.nav.omega_b_radps = sampled.omega_b;
-      sim.images.push_back(std::move(im));
-    }
-    sim.strips.push_back(strip);
-  }
-
-  // Navigation errors: first-order Gauss-Markov per component along the whole recording.
-  {
-    Rng rng(config.seed, kNav);
-    const std::array<double, 6> sigma{config.nav_position_sigma_m[0],
-                                      config.nav_position_sigma_m[1],
-                                      config.nav_position_sigma_m[2],
-                                      mgon_to_rad(config.nav_attitude_sigma_mgon[0]),
-                                      mgon_to_rad(config.nav_attitude_sigma_mgon[1]),
-                                      mgon_to_rad(config.nav_attitude_sigma_mgon[2])};
-    const bool all_sigmas =
-        std::all_of(sigma.begin(), sigma.end(), [](double s) { return s > 0.0; });
-    std::array<double, 6> e{};
-    for (std::size_t i = 0; i < sim.images.size(); ++i) {
-      SimImage& im = sim.images[i];
-      const double dt = i == 0 ? 0.0 : im.time_s - sim.images[i - 1].time_s;
-      const double T_attitude = config.nav_attitude_correlation_s > 0.0
-                                    ? config.nav_attitude_correlation_s
-                                    : config.nav_correlation_s;
-      for (std::size_t c = 0; c < 6; ++c) {
-        const double rho =
-            i == 0 ? 0.0 : std::exp(-dt / (c < 3 ? config.nav_correlation_s : T_attitude));
-        const double q = std::sqrt(1.0 - rho * rho);
-        e[c] = rho * e[c] + q * sigma[c] * rng.normal();
-      }
-      im.nav_error = e;
-      const Eigen::Vector3d enu(e[0] + config.gnss_bias_m[0], e[1] + config.gnss_bias_m[1],
-                                e[2] + config.gnss_bias_m[2]);
-      if (!enu.isZero(0.0)) im.nav.imu = shifted(im.nav.imu, enu);
-      im.nav.rph.roll_rad = core::wrap_pi(im.nav.rph.roll_rad + e[3]);
-      im.nav.rph.pitch_rad += e[4];
-      im.nav.rph.heading_rad = core::wrap_two_pi(im.nav.rph.heading_rad + e[5]);
-      if (all_sigmas) {
-        im.nav.sigmas = NavSigmas{sigma[1], sigma[0], sigma[2], sigma[3], sigma[4], sigma[5]};
-      }
-    }
-  }
-
-  // Points: AGCP, NGCP over the field, tie points over the east-west block; each in >= 2 images.
-  const ImageGrid grid(sim.images, 0.75 * footprint_m + 300.0);
-  const auto make_point = [&](double x, double y) {
-    SimPoint pt;
-    pt.geodetic = sim.frame.geodetic_from_local(Eigen::Vector3d(x, y, 0.0));
-    pt.geodetic.h_ell_m = terrain_h(d, x, y);
-    pt.p_L = sim.frame.local_from_geodetic(pt.geodetic);
-    pt.surveyed = pt.geodetic;
-    return pt;
-  };
-  std::vector<std::vector<Sighting>> seen;
-  const auto place = [&](PointKind kind, int count, double half_w, double half_h) {
-    int made = 0;
-    const long long limit = 100ll * count + 1000;
-    for (long long attempt = 0; made < count; ++attempt) {
-      if (attempt > limit) {
-        throw ProjectError(std::string("block design: cannot place the ") + to_string(kind) +
-                           " points in two images each");
-      }
-      SimPoint pt = make_point(geo.uniform(-half_w, half_w), geo.uniform(-half_h, half_h));
-      std::vector<Sighting> s = sightings(grid, sim.images, io, pt.p_L);
-      if (s.size() < 2) continue;
-      pt.kind = kind;
-      ++made;
-      const char prefix = kind == PointKind::tie ? 'T' : kind == PointKind::agcp ? 'A' : 'N';
-      pt.id = padded_id(prefix, static_cast<std::size_t>(made), static_cast<std::size_t>(count));
-      pt.observations = s.size();
-      sim.points.push_back(std::move(pt));
-      seen.push_back(std::move(s));
-    }
-  };
-  place(PointKind::agcp, d.agcp, 0.5 * d.field_w_m, 0.5 * d.field_h_m);
-  place(PointKind::ngcp, d.ngcp, 0.5 * d.field_w_m, 0.5 * d.field_h_m);
-  // Tie points anywhere in the block's coverage (the bounding box of the projection centres,
-  // widened by 0.4 footprint), so that every image has some.
-  double tie_half_w = 0.0, tie_half_h = 0.0;
-  for (const SimImage& im : sim.images) {
-    tie_half_w = std::max(tie_half_w, std::abs(im.camera.p_c_L.x()));
-    tie_half_h = std::max(tie_half_h, std::abs(im.camera.p_c_L.y()));
-  }
-  place(PointKind::tie, d.tie_points, tie_half_w + 0.4 * footprint_m,
-        tie_half_h + 0.4 * footprint_m);
-
-  // Control: the AGCP nearest to the nodes of a regular grid over the field.
-  if (d.control > 0) {
-    const int nx = std::max(
-        1, static_cast<int>(std::lround(std::sqrt(d.control * d.field_w_m / d.field_h_m))));
-    const int ny = (d.control + nx - 1) / nx;
-    int chosen = 0;
-    for (int iy = 0; iy < ny && chosen < d.control; ++iy) {
-      for (int ix = 0; ix < nx && chosen < d.control; ++ix) {
-        const double x = -0.5 * d.field_w_m + (ix + 0.5) * d.field_w_m / nx;
-        const double y = -0.5 * d.field_h_m + (iy + 0.5) * d.field_h_m / ny;
-        std::size_t best = Point::npos;
-        double best_d2 = 0.0;
-        for (std::size_t i = 0; i < static_cast<std::size_t>(d.agcp); ++i) {
-          if (sim.points[i].control) continue;
-          const double d2 =
-              std::pow(sim.points[i].p_L.x() - x, 2) + std::pow(sim.points[i].p_L.y() - y, 2);
-          if (best == Point::npos || d2 < best_d2) {
-            best = i;
-            best_d2 = d2;
-          }
-        }
-        sim.points[best].control = true;
-        ++chosen;
-      }
-    }
-  }
-
-  // Survey noise of the ground points.
-  {
-    Rng rng(config.seed, kSurvey);
-    for (SimPoint& pt : sim.points) {
-      if (pt.kind == PointKind::tie) continue;
-      const std::array<double, 2>& s =
-          pt.kind == PointKind::agcp ? config.agcp_sigma_m : config.ngcp_sigma_m;
-      pt.sigma_en_m = s[0];
-      pt.sigma_u_m = s[1];
-      pt.survey_error_enu_m = {s[0] * rng.normal(), s[0] * rng.normal(), s[1] * rng.normal()};
-      const Eigen::Vector3d e(pt.survey_error_enu_m[0], pt.survey_error_enu_m[1],
-                              pt.survey_error_enu_m[2]);
-      if (!e.isZero(0.0)) pt.surveyed = shifted(pt.geodetic, e);
-    }
-  }
-
-  // Observations, sorted by image then point; image noise; blunders.
-  {
-    std::size_t total = 0;
-    for (const auto& s : seen) total += s.size();
-    sim.observations.reserve(total);
-    for (std::size_t p = 0; p < seen.size(); ++p) {
-      for (const Sighting& s : seen[p]) {
-        SimObservation o;
-        o.image = s.image;
-        o.point = static_cast<std::uint32_t>(p);
-        o.x_true_mm = o.x_mm = s.x_mm;
-        o.y_true_mm = o.y_mm = s.y_mm;
-        sim.observations.push_back(o);
-      }
-    }
-    std::sort(sim.observations.begin(), sim.observations.end(),
-              [](const SimObservation& a, const SimObservation& b) {
-                return a.image != b.image ? a.image < b.image : a.point < b.point;
-              });
-    Rng noise(config.seed, kImage);
-    const double sigma_mm = config.image_sigma_um * 1e-3;
-    if (sigma_mm > 0.0) {
-      for (SimObservation& o : sim.observations) {
-        o.x_mm += sigma_mm * noise.normal();
-        o.y_mm += sigma_mm * noise.normal();
-      }
-    }
-    const auto n_blunders = static_cast<std::size_t>(
-        std::llround(config.blunder_fraction * static_cast<double>(sim.observations.size())));
-    if (n_blunders > 0) {
-      Rng rng(config.seed, kBlunder);
-      std::vector<std::uint32_t> index(sim.observations.size());
-      std::iota(index.begin(), index.end(), 0u);
-      for (std::size_t i = 0; i < n_blunders; ++i) {
-        const std::size_t j = i + static_cast<std::size_t>(rng.below(index.size() - i));
-        std::swap(index[i], index[j]);
-      }
-      std::sort(index.begin(), index.begin() + static_cast<std::ptrdiff_t>(n_blunders));
-      for (std::size_t i = 0; i < n_blunders; ++i) {
-        SimObservation& o = sim.observations[index[i]];
-        const double size = rng.uniform(config.blunder_um[0], config.blunder_um[1]);
-        const double angle = rng.uniform(0.0, kTwoPi);
-        SimBlunder b{o.image, o.point, size * std::cos(angle), size * std::sin(angle)};
-        o.x_mm += b.dx_um * 1e-3;
-        o.y_mm += b.dy_um * 1e-3;
-        o.blunder = true;
-        sim.blunders.push_back(b);
-      }
-    }
-  }
+  const std::vector<PassPlan> plan = flight_plan(config.design);
+  const std::vector<Pass> passes = fly_passes(config.design, sim, plan, dt, geo);
+  take_images(config, plan, passes, dt, sim);
+  add_navigation_errors(config, sim);
+  const std::vector<std::vector<Sighting>> seen = place_points(config, geo, sim);
+  choose_control(config.design, sim);
+  add_survey_noise(config, sim);
+  observe(config, seen, sim);
+  add_blunders(config, sim);
   return sim;
 }
 
