@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "georef/command_tail.hpp"
 #include "georef/core/units.hpp"
 #include "georef/host/calibration/at.hpp"
 #include "georef/host/calibration/correlation_check.hpp"
@@ -302,34 +303,30 @@ int run_calibrate(const CalibrateOptions& given) {
   hc::MethodOptions mo;
   std::vector<std::string> model_warnings;
   CalibrateOptions o;
-  try {
-    o = with_project_navigation(
-        given, hp::read_project_navigation(std::filesystem::path(given.dir) / "project.json"),
-        &model_warnings);
-  } catch (const hp::ProjectError& e) {
-    std::fprintf(stderr, "%s: %s\n", me, e.what());
-    return 1;
-  }
-  try {
-    mo = method_options(o, &method);
-    mo.solver.compute_pose_covariance = !o.no_eo_sigmas;
-    if (!o.strips.empty()) strips = hp::parse_strip_list(o.strips, "--strips");
-    if (!o.images.empty()) images = hp::parse_id_list(o.images, "--images");
-    if (!o.control.empty()) control = hp::parse_id_list(o.control, "--control");
-  } catch (const hp::ProjectError& e) {
-    std::fprintf(stderr, "%s: %s\n", me, e.what());
-    return 2;
-  }
+  if (const auto rc = check_or_exit(me, 1, [&] {
+        o = with_project_navigation(
+            given, hp::read_project_navigation(std::filesystem::path(given.dir) / "project.json"),
+            &model_warnings);
+      }))
+    return *rc;
+  if (const auto rc = check_or_exit(me, 2, [&] {
+        mo = method_options(o, &method);
+        mo.solver.compute_pose_covariance = !o.no_eo_sigmas;
+        if (!o.strips.empty()) strips = hp::parse_strip_list(o.strips, "--strips");
+        if (!o.images.empty()) images = hp::parse_id_list(o.images, "--images");
+        if (!o.control.empty()) control = hp::parse_id_list(o.control, "--control");
+      }))
+    return *rc;
   bool selection_error = false;
-  try {
-    const auto t0 = std::chrono::steady_clock::now();
+  return run_or_exit(me, selection_error, [&] {
+    const auto t0 = CommandClock::now();
     const hc::SelectedProject sp =
         hc::read_selected_project(o.dir, strips, images, control, &selection_error);
     for (const std::string& w : sp.selected.warnings) {
-      std::fprintf(stderr, "%s: warning: %s\n", me, w.c_str());
+      print_warning(me, w);
     }
     for (const std::string& w : model_warnings) {
-      std::fprintf(stderr, "%s: warning: %s\n", me, w.c_str());
+      print_warning(me, w);
     }
     if (!o.quiet) {
       mo.solver.on_iteration = [](const host::bundle::IterationInfo& it) {
@@ -340,11 +337,13 @@ int run_calibrate(const CalibrateOptions& given) {
             it.accepted ? "" : " (rejected)");
       };
     }
+    if (!o.quiet) {
+      // The estimate's profile of the correlation times (minutes on large blocks): on stderr,
+      // with its elapsed time, so that stdout keeps the results.
+      mo.progress = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
+    }
     if (o.no_plausibility) {
-      std::fprintf(stderr,
-                   "%s: warning: --no-plausibility: the control heights and the lever arm are not "
-                   "checked\n",
-                   me);
+      print_warning(me, "--no-plausibility: the control heights and the lever arm are not checked");
     } else {
       check_heights(sp, mo, o.max_height_offset_m);
     }
@@ -356,10 +355,10 @@ int run_calibrate(const CalibrateOptions& given) {
     hc::GrossErrorResult screened = hc::remove_gross_errors(sp.selected, hc::method_at_options(mo),
                                                             hc::method_at_solver(mo), gross);
     for (const hp::LeftOutImagePoint& w : sp.selected.left_out) {
-      std::fprintf(stderr, "%s: warning: %s\n", me, w.message.c_str());
+      print_warning(me, w.message);
     }
     for (const hc::GrossError& e : screened.removed) {
-      std::fprintf(stderr, "%s: warning: %s\n", me, hc::describe(e).c_str());
+      print_warning(me, hc::describe(e));
     }
     hc::MethodCache cache;
     if (screened.clean_at)
@@ -375,10 +374,10 @@ int run_calibrate(const CalibrateOptions& given) {
     if (!o.no_plausibility) check_lever_arm(*run.calibration, o.max_lever_arm_m);
     hp::Calibration cal = *run.calibration;
     cal.project = o.dir;
-    const auto t1 = std::chrono::steady_clock::now();
+    const auto t1 = CommandClock::now();
     // The seed's test: the calibration applied to the navigation of the whole block.
     const hc::Evaluation ev = hc::evaluate(full, cal, cal.method);
-    const auto t2 = std::chrono::steady_clock::now();
+    const auto t2 = CommandClock::now();
 
     hc::ReportInput report;
     report.title = "georef calibrate: " + cal.method + " of " + o.dir;
@@ -396,14 +395,19 @@ int run_calibrate(const CalibrateOptions& given) {
     }
     // Checks that warn (docs/calibration.md): the methods that take the navigation errors as
     // white get the autocorrelation test of the two-step's discrepancies (for the one-step, those
-    // of its start).
-    if (method == "two-step" || method == "two-step-full" || method == "one-step") {
+    // of its start). A two-step run with correlation times (given or estimated) does not take
+    // them as white: its covariance has the cross-image terms, and the warning would be wrong.
+    const bool white_model =
+        !cal.navigation_model || (cal.navigation_model->correlation_time_s == 0.0 &&
+                                  cal.navigation_model->attitude_correlation_time_s == 0.0);
+    if (method == "one-step" ||
+        ((method == "two-step" || method == "two-step-full") && white_model)) {
       const hc::TwoStepResult* ts = run.two_step ? run.two_step.get() : cache.two_step.get();
       if (ts != nullptr) {
         const hc::CorrelationCheck check =
             hc::check_navigation_correlation(screened.project, *ts, method);
         if (check.correlated) {
-          std::fprintf(stderr, "%s: warning: %s\n", me, check.warning.c_str());
+          print_warning(me, check.warning);
           report.warnings.push_back(check.warning);
         }
       }
@@ -436,7 +440,7 @@ int run_calibrate(const CalibrateOptions& given) {
     }
     // Variance factors far from 1: the navigation model does not match the discrepancies.
     for (const std::string& w : hc::variance_factor_warnings(run)) {
-      std::fprintf(stderr, "%s: warning: %s\n", me, w.c_str());
+      print_warning(me, w);
       report.warnings.push_back(w);
     }
     for (const std::string& w : run.warnings) report.notes.push_back("warning: " + w);
@@ -453,28 +457,15 @@ int run_calibrate(const CalibrateOptions& given) {
       hp::write_file_atomically(tmp / "report.html", hc::format_report_html(report));
     });
     // Warnings go to stderr, also with -q (which silences progress only).
-    for (const std::string& w : run.warnings)
-      std::fprintf(stderr, "%s: warning: %s\n", me, w.c_str());
-    for (const std::string& w : ev.warnings)
-      std::fprintf(stderr, "%s: warning: %s\n", me, w.c_str());
+    for (const std::string& w : run.warnings) print_warning(me, w);
+    for (const std::string& w : ev.warnings) print_warning(me, w);
     if (run.noise_model) {
       std::printf("navigation model estimated: %s\n", hc::describe(*run.noise_model).c_str());
     }
-    const auto sec = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
-    std::printf("%s (%.3f s)\n", run.note.c_str(), sec(t0, t1));
-    std::printf("%s", hc::format_calibration_text(cal).c_str());
-    std::printf("evaluation on %zu images, %zu check points: sigma0 %.3f um (%.3f s)\n",
-                sp.full.images.size(), ev.checkpoints.size(), ev.sigma0_um, sec(t1, t2));
-    std::printf("%s", hc::format_summary_table(ev.summary).c_str());
-    std::printf("-> %s\n", out.c_str());
+    std::printf("%s (%.3f s)\n", run.note.c_str(), seconds(t0, t1));
+    print_evaluation_tail(cal, ev, sp.full.images.size(), seconds(t1, t2), out);
     return 0;
-  } catch (const hp::ProjectError& e) {
-    std::fprintf(stderr, "%s: %s\n", me, e.what());
-    return selection_error ? 2 : 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: %s\n", me, e.what());
-    return 1;
-  }
+  });
 }
 
 }  // namespace

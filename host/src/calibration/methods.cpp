@@ -207,6 +207,7 @@ MethodRun run_method(const std::string& method, const hp::Project& selected, con
     const std::shared_ptr<const TwoStepResult> ts = cached_two_step(selected, *at, o, cache);
     NoiseModelEstimateOptions eo;
     eo.max_gap_s = o.navigation.max_gap_s;
+    eo.progress = o.progress;
     r.noise_model = estimate_noise_model(selected, *at, *ts, eo);
     model = r.noise_model->model(o.navigation);
   }

@@ -1,10 +1,12 @@
 #include "georef/host/calibration/noise_model_estimate.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <functional>
 #include <numeric>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -215,7 +217,9 @@ std::array<double, 6> sigma_of(const Params& log_sigma) {
 // maximised at each T.
 class Fit {
  public:
-  explicit Fit(const NoiseData& data) : data_(data), likelihood_(data) {
+  using Progress = std::function<void(const std::string& line)>;
+  Fit(const NoiseData& data, Progress progress)
+      : data_(data), likelihood_(data), progress_(std::move(progress)) {
     const std::size_t n = data.yX.size();
     // Start: per component the RMS of the least-squares residuals, less the AT's mean variance.
     Matrix6 N = Matrix6::Zero();
@@ -256,6 +260,17 @@ class Fit {
                               warm_, 0.15, &value);
     warm_ = x;
     if (log_sigma != nullptr) *log_sigma = x;
+    // At most a line a second (and the first): a small block's whole fit takes a second or two.
+    const auto now = std::chrono::steady_clock::now();
+    if (progress_ && (!printed_ || now - last_print_ >= std::chrono::seconds(1))) {
+      printed_ = true;
+      last_print_ = now;
+      char line[160];
+      std::snprintf(line, sizeof line,
+                    "noise model: T position %.1f s, attitude %.1f s: log L %.3f (%.1f s)", T_s[0],
+                    T_s[1], value, std::chrono::duration<double>(now - t0_).count());
+      progress_(line);
+    }
     return value;
   }
 
@@ -462,6 +477,10 @@ class Fit {
   std::array<double, 2> T_{0.0, 0.0};
   double value_ = 0.0;
   std::array<std::vector<double>, 2> grid_T_, grid_value_;
+  Progress progress_;
+  std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point last_print_;
+  bool printed_ = false;
 };
 
 }  // namespace
@@ -544,6 +563,10 @@ NoiseModelEstimate estimate_noise_model(const hp::Project& project, const AtResu
     for (std::size_t k = 1; k < n; ++k) {
       if (data.linked[k]) pairs.emplace_back(order[k], order[k - 1]);
     }
+    if (options.progress) {
+      options.progress("noise model: the AT's covariance of " + std::to_string(pairs.size()) +
+                       " pairs of consecutive images");
+    }
     const std::vector<Matrix6> blocks = s.pose_functional_covariance->blocks(pairs);
     std::size_t b = 0;
     for (std::size_t k = 1; k < n; ++k) {
@@ -581,7 +604,7 @@ NoiseModelEstimate estimate_noise_model(const hp::Project& project, const AtResu
     data.D_diag[k] = 0.5 * (data.D_diag[k] + data.D_diag[k].transpose()).eval();
     if (k > 0) data.D_off[k] = -W_inv[k] * Phi[k];
   }
-  Fit fit(data);
+  Fit fit(data, options.progress);
   const NoiseModelEstimate e = fit.run();
   out.position = e.position;
   out.attitude = e.attitude;

@@ -18,6 +18,7 @@
 #include <array>
 #include <memory>
 #include <optional>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,9 @@ struct MethodOptions {
   /// of the selection) and run the method with it: its sigmas (row sigmas off) and, but for the
   /// one-step, its correlation times. The estimate is in MethodRun::noise_model.
   bool estimate_navigation = false;
+  /// Progress lines of the work that is not an adjustment (the noise-model estimate); none when
+  /// empty. The adjustments report through solver.on_iteration.
+  std::function<void(const std::string& line)> progress;
   /// T (s, > 0) of one-step-corr and two-step-corr (rho = exp(-dt / T), seed eq. 4): the
   /// position group's, and the attitude group's unless attitude_correlation_time_s is given.
   double correlation_time_s = 600.0;

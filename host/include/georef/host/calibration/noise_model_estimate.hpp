@@ -34,6 +34,7 @@
 
 #include <array>
 #include <cstddef>
+#include <functional>
 #include <limits>
 #include <string>
 
@@ -81,6 +82,9 @@ struct NoiseModelEstimateOptions {
   /// Model the AT's errors as a chain in time with the AT's own covariance of consecutive images
   /// (needs the AT's kept factor: 6 solves per image); false: independent images.
   bool use_at_cross_covariance = true;
+  /// Progress of the profile of the correlation times, at most a line a second (and one before the
+  /// AT's cross-covariances, the long part on large blocks); none when empty.
+  std::function<void(const std::string& line)> progress;
 };
 
 /// Fits both groups on the AT `at` of `project` with the two-step estimate `two_step` of the same
