@@ -98,28 +98,36 @@ add_dependencies(test_georef_cli georef georef-simstream)
 georef_warnings(test_georef_cli)
 gtest_discover_tests(test_georef_cli DISCOVERY_TIMEOUT 60 PROPERTIES LABELS tools)
 
+# A command whose output must match REGEX and whose exit code must be 0: with
+# PASS_REGULAR_EXPRESSION alone CTest ignores the exit code, so the command prints it.
+function(georef_cli_test name label regex)
+  add_test(NAME ${name}
+           COMMAND bash -c [=["$@"; status=$?; echo "exit status $status"; exit $status]=]
+                   ${name} ${ARGN})
+  set_tests_properties(${name} PROPERTIES LABELS ${label}
+                       PASS_REGULAR_EXPRESSION "${regex}.*exit status 0")
+endfunction()
+
 # `georef decode` on real captures (skipped where ../shared is absent: the command exits 1).
 set(GEOREF_FIXTURES_DIR ${PROJECT_SOURCE_DIR}/../shared/fixtures)
 if(EXISTS ${GEOREF_FIXTURES_DIR})
-  add_test(NAME decode.cli_novatel_binary
-           COMMAND georef decode ${GEOREF_FIXTURES_DIR}/novatel/oem7_ins1.gps --counters-only)
-  set_tests_properties(decode.cli_novatel_binary PROPERTIES LABELS decode
-    PASS_REGULAR_EXPRESSION "novatel-binary +28740 +0 +284 +0 +0 +12 +0 +0 +272")
-  add_test(NAME decode.cli_applanix_pcap
-           COMMAND georef decode ${GEOREF_FIXTURES_DIR}/applanix/clearpath_basic_data_smoke.pcap
-                   --protocol applanix --counters-only)
-  set_tests_properties(decode.cli_applanix_pcap PROPERTIES LABELS decode
-    PASS_REGULAR_EXPRESSION "241 packets.*applanix +262996 +0 +2973 +0")
+  georef_cli_test(decode.cli_novatel_binary decode
+                  "novatel-binary +28740 +0 +284 +0 +0 +12 +0 +0 +272"
+                  $<TARGET_FILE:georef> decode ${GEOREF_FIXTURES_DIR}/novatel/oem7_ins1.gps
+                  --counters-only)
+  georef_cli_test(decode.cli_applanix_pcap decode "241 packets.*applanix +262996 +0 +2973 +0"
+                  $<TARGET_FILE:georef> decode
+                  ${GEOREF_FIXTURES_DIR}/applanix/clearpath_basic_data_smoke.pcap
+                  --protocol applanix --counters-only)
   add_test(NAME decode.cli_rejects_unknown_protocol
            COMMAND georef decode ${GEOREF_FIXTURES_DIR}/nmea/gpsd_rst39.log --protocol sirf)
   set_tests_properties(decode.cli_rejects_unknown_protocol PROPERTIES LABELS decode WILL_FAIL TRUE)
   # Replay of a raw capture with events from a CSV: the 1 Hz INSPVAS log needs a 1.1 s gap limit.
-  add_test(NAME replay.cli_novatel_capture_with_event_csv
-           COMMAND georef replay ${GEOREF_FIXTURES_DIR}/novatel/oem7_ins1.gps --origin 51.15,-114.03
-                   --events ${CMAKE_CURRENT_SOURCE_DIR}/data/oem7_ins1_events.csv --max-gap-ms 1100
-                   -o ${CMAKE_CURRENT_BINARY_DIR}/replay_oem7_ins1_eo.csv)
-  set_tests_properties(replay.cli_novatel_capture_with_event_csv PROPERTIES LABELS replay
-    PASS_REGULAR_EXPRESSION "243 navigation samples \\(0 rejected, 0 implausible, 0 records off the time line\\), 2 marks.*2 EO records, 2 with pose")
+  georef_cli_test(replay.cli_novatel_capture_with_event_csv replay
+    "243 navigation samples \\(0 rejected, 0 implausible, 0 records off the time line\\), 2 marks.*2 EO records, 2 with pose"
+    $<TARGET_FILE:georef> replay ${GEOREF_FIXTURES_DIR}/novatel/oem7_ins1.gps
+    --origin 51.15,-114.03 --events ${CMAKE_CURRENT_SOURCE_DIR}/data/oem7_ins1_events.csv
+    --max-gap-ms 1100 -o ${CMAKE_CURRENT_BINARY_DIR}/replay_oem7_ins1_eo.csv)
 else()
   message(STATUS "../shared/fixtures not found: the decode CLI tests are not registered")
 endif()

@@ -140,6 +140,20 @@ TEST(NavPlausibilityGate, AFastSteadyRollPassesBecauseTheTurnIsPredicted) {
   }
 }
 
+TEST(NavPlausibilityGate, AfterAGapThePositionBoundGrowsWithTheSquareOfTheTime) {
+  // 10 s without solutions: max_accel dt^2 / 2 = 3 km (+30 m). A solution 1 km off the straight
+  // line (an average 20 m/s^2 manoeuvre) is possible and passes; 4 km is not.
+  for (const double off_m : {1000.0, 4000.0}) {
+    auto gate = configured_gate();
+    Released out;
+    for (std::int64_t k = 0; k < 3; ++k) collect(gate.push(straight(k)), out);
+    NavSample later = straight(2002);               // 10 s after straight(2)
+    later.position.lat_rad += off_m / 6'367'381.0;  // metres north (meridian radius)
+    collect(gate.push(later), out);
+    EXPECT_EQ(gate.counters().held, off_m < 3000.0 ? 0u : 1u) << off_m;
+  }
+}
+
 TEST(NavPlausibilityGate, ARealJumpOfTheTrackIsConfirmedAndMarked) {
   // An RTK re-fix moving the solution 80 m and staying there: held once, confirmed by the next
   // solution, released with the bracket before it marked; nothing dropped.

@@ -67,6 +67,18 @@ TEST(GeorefdPowerCut, HundredKillsEachRecordingReopensAndReplaysTheWrittenLog) {
     Process daemon;
     ASSERT_TRUE(
         daemon.start({kGeorefd, "--config", s.config_path(), "-q"}, s.dir + "/georefd.log"));
+    // A life counts from the recording's creation (the daemon's start-up done: on a loaded
+    // machine that alone took more than the shortest life), so that at least 250 ms pass, more
+    // than the 100 ms flush interval and the 150 ms of scheduling margin below, before the kill.
+    const std::int64_t give_up_ns = mono_ns() + 20 * 1'000'000'000LL;
+    const auto recording_started = [&] {
+      for (const auto& e : std::filesystem::directory_iterator(s.dir + "/rec")) {
+        if (e.is_regular_file() && e.file_size() > 0) return true;
+      }
+      return false;
+    };
+    while (!recording_started() && mono_ns() < give_up_ns) usleep(2'000);
+    ASSERT_TRUE(recording_started()) << slurp(s.dir + "/georefd.log");
     usleep(static_cast<useconds_t>(life_ms(rng)) * 1000);
     lives.push_back({s.dir, mono_ns()});
     ASSERT_TRUE(daemon.signal(SIGKILL));

@@ -121,6 +121,20 @@ TEST(TimeLineGate, AGapInTheStreamIsNotAJump) {
   EXPECT_EQ(gate.counters().held_epochs, 0u);
 }
 
+TEST(TimeLineGate, OneReadOfManyEpochsIsNotAJump) {
+  // A reader stalled for 1.5 s: its next read brings 15 epochs, all stamped with the read's
+  // time. Against host time the last of them is 1.4 s ahead; they are one read, not a jump.
+  auto gate = configured();
+  Collect sink;
+  gate.on_record(record(kT0), arrival(0), sink);
+  const std::int64_t late_read = arrival(16);
+  for (std::int64_t k = 1; k <= 15; ++k)
+    gate.on_record(record(kT0 + k * k10Hz_ns), late_read, sink);
+  gate.on_record(record(kT0 + 16 * k10Hz_ns), arrival(16) + k10Hz_ns, sink);
+  EXPECT_EQ(sink.passed.size(), 17u);
+  EXPECT_EQ(gate.counters().held_epochs, 0u);
+}
+
 TEST(TimeLineGate, TheForwardToleranceIsWhereConfigured) {
   // GPS time moves 100 ms + excess while the host moves 100 ms; tolerance 700 ms.
   for (const DurationNs excess_ns : {650 * kNsPerMillisecond, 750 * kNsPerMillisecond}) {

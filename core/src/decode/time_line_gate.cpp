@@ -25,7 +25,12 @@ bool TimeLineGate::on_line(const Line& line, const NavRecord& record,
   const DurationNs dt_gps_ns = record.t_gps - line.t_gps;
   if (dt_gps_ns < -config_.jump_back_ns) return false;
   if (dt_gps_ns <= 0) return true;
-  if (!config_.arrival_times_known) return dt_gps_ns <= config_.forward_limit_ns;
+  // The records of one read carry the read's time: between them host time says nothing (a
+  // daemon stalled for a second reads a second of epochs at once), so only the forward limit
+  // judges them, as without arrival times.
+  if (!config_.arrival_times_known || t_arrival_mono_ns == line.t_arrival_mono_ns) {
+    return dt_gps_ns <= config_.forward_limit_ns;
+  }
   const DurationNs dt_host_ns = t_arrival_mono_ns - line.t_arrival_mono_ns;
   return dt_gps_ns - dt_host_ns <= config_.forward_tolerance_ns;
 }

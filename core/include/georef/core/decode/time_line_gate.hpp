@@ -8,7 +8,8 @@
 // the history and force every waiting exposure. So a timed record off the time line is held:
 //  - off the line means older than the line's newest time by more than jump_back_ns, or newer by
 //    more than the host time elapsed since that record plus forward_tolerance_ns (a gap in the
-//    stream moves both clocks alike); without host arrival times, newer by more than
+//    stream moves both clocks alike); without host arrival times, or between records of the same
+//    read (which share its time: a stalled reader gets many epochs at once), newer by more than
 //    forward_limit_ns;
 //  - records of the held epoch (same time, or on the held line but not later) are held with it,
 //    up to capacity::kHeldRecords;
