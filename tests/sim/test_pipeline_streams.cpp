@@ -281,6 +281,34 @@ TEST_P(PipelineTimeJumps, HostEdgesFollowTheReceiversTimeLine) {
   EXPECT_GE(coarse, 20) << "after each jump, the clock starts over";
 }
 
+// A receiver whose solutions come 300 ms after their time of validity (within the 400 ms of
+// max_nav_latency): the GPS time estimated at a PPS edge from the newest solution is then ~0.1 s
+// short of the second, and only rounding to the nearest second (not truncation) pairs the edge
+// with its own second. Every EO must still be the truth's to 0.2 mm.
+TEST(PipelineLatency, ASolutionLate300MsStillPairsEachPpsWithItsOwnSecond) {
+  const Flight flight(flight_plan());
+  StreamPlan plan = stream_plan(StreamProtocol::kNovatel, false, 90.0);
+  plan.nav_latency_ns = 300 * kNsPerMillisecond;
+  const SimulatedStreams streams = simulate_streams(flight, plan);
+  const firmware::PipelineConfig config = config_for(flight, plan);
+  auto pipeline = std::make_unique<firmware::Pipeline>();
+  const RowSink sink = run(streams, config, *pipeline);
+  ASSERT_EQ(sink.records.size(), streams.pulses.size());
+  EXPECT_EQ(pipeline->georeferencer().clock().counters().rejected_outlier, 0u);
+  double worst_p = 0.0;
+  std::size_t clean = 0;
+  for (std::size_t i = 0; i < sink.records.size(); ++i) {
+    const core::EoRecord& eo = sink.records[i];
+    if (eo.flags != 0) continue;  // the clock's first seconds (coarse)
+    ++clean;
+    const TrueCamera camera = true_camera(flight, streams.pulses[i], config);
+    worst_p = std::max(worst_p, (eo.p_c_L - camera.p_c_L).norm());
+    EXPECT_LT(std::llabs(eo.t_pulse - streams.pulses[i].t_pulse), 2'000) << i;
+  }
+  EXPECT_GE(clean, sink.records.size() / 2);
+  EXPECT_LT(worst_p, 0.2e-3);
+}
+
 // Frames that pass their CRC but carry a wrong value: the CRC is recomputed after the damage, as
 // a corruption that the 32-bit CRC misses would leave it. Each damaged INSPVAX is the first
 // solution after an exposure's mid-time, so that the exposure is interpolated across the hole it
