@@ -442,7 +442,66 @@ std::string hex(const std::vector<std::uint8_t>& b) {
   return s;
 }
 
-// --- Playing ------------------------------------------------------------------------------------
+// --- Checking the options -----------------------------------------------------------------------
+
+// Edge destinations: --line-fifo LINE=PATH first, else --edges.
+using LineFifos = std::vector<std::pair<unsigned, std::string>>;
+
+LineFifos parse_line_fifos(const Options& o) {
+  LineFifos line_fifos;
+  for (const std::string& spec : o.line_fifos) {
+    const std::size_t eq = spec.find('=');
+    char* end = nullptr;
+    const unsigned long line = eq == std::string::npos ? 0 : std::strtoul(spec.c_str(), &end, 10);
+    if (eq == std::string::npos || eq == 0 || end != spec.c_str() + eq || eq + 1 == spec.size() ||
+        line > 65535)
+      throw Failure("--line-fifo '" + spec + "': expected LINE=PATH");
+    line_fifos.emplace_back(static_cast<unsigned>(line), spec.substr(eq + 1));
+  }
+  return line_fifos;
+}
+
+bool has_destination(const Options& o, const LineFifos& line_fifos, unsigned line) {
+  if (!o.edges.empty()) return true;
+  for (const auto& lf : line_fifos)
+    if (lf.first == line) return true;
+  return false;
+}
+
+// Whether the bytes are played (into a pty or a FIFO), not only the edges.
+bool plays_bytes(const Options& o) {
+  return !o.pty_link.empty() || !o.fifo.empty();
+}
+
+// Refuses options that cannot be played, before anything is read or opened. Returns the parsed
+// --line-fifo destinations.
+LineFifos check_options(const Options& o) {
+  if (!(o.speed > 0.0) || !std::isfinite(o.speed)) throw Failure("--speed: must be > 0");
+  LineFifos line_fifos = parse_line_fifos(o);
+  if (o.pty_link.empty() && o.fifo.empty() && o.edges.empty() && line_fifos.empty())
+    throw Failure(
+        "nothing to play into: give --pty LINK, --fifo PATH, --edges PATH and/or --line-fifo");
+  if (!o.pty_link.empty() && !o.fifo.empty()) throw Failure("--pty and --fifo: give one");
+  if (o.unplug_at && !plays_bytes(o)) throw Failure("--unplug-at needs --pty or --fifo");
+  if (o.unplug_at && !(*o.unplug_for > 0.0)) throw Failure("--unplug-for: must be > 0");
+  if (o.gap_at && !(*o.gap_for > 0.0)) throw Failure("--gap-for: must be > 0");
+  if (o.burst_at && !has_destination(o, line_fifos, static_cast<unsigned>(o.camera_line)))
+    throw Failure("--burst-at needs --edges or --line-fifo for the camera line");
+  if (o.burst_at && (o.burst_count <= 0 || o.burst_spacing_ms < 0.0))
+    throw Failure("--burst-count: must be > 0, --burst-spacing-ms >= 0");
+  return line_fifos;
+}
+
+// Loads the input, warns if it is damaged, refuses it if nothing is left to play.
+Input open_input(const Options& o) {
+  Input in = load(o);
+  if (!in.damage.empty())
+    std::fprintf(stderr, "georef-play: %s: %s\n", o.input.c_str(), in.damage.c_str());
+  if (in.chunks.empty() && in.edges.empty()) throw Failure(o.input + ": nothing to play");
+  return in;
+}
+
+// --- The schedule -------------------------------------------------------------------------------
 
 enum class EventKind : std::uint8_t {
   kUnplug = 0,
@@ -457,67 +516,47 @@ struct Event {
   std::size_t index = 0;
 };
 
-int play(const Options& o) {
-  if (!(o.speed > 0.0) || !std::isfinite(o.speed)) throw Failure("--speed: must be > 0");
-  // Edge destinations: --line-fifo LINE=PATH first, else --edges.
-  std::vector<std::pair<unsigned, std::string>> line_fifos;
-  for (const std::string& spec : o.line_fifos) {
-    const std::size_t eq = spec.find('=');
-    char* end = nullptr;
-    const unsigned long line = eq == std::string::npos ? 0 : std::strtoul(spec.c_str(), &end, 10);
-    if (eq == std::string::npos || eq == 0 || end != spec.c_str() + eq || eq + 1 == spec.size() ||
-        line > 65535)
-      throw Failure("--line-fifo '" + spec + "': expected LINE=PATH");
-    line_fifos.emplace_back(static_cast<unsigned>(line), spec.substr(eq + 1));
-  }
-  auto has_destination = [&](unsigned line) {
-    if (!o.edges.empty()) return true;
-    for (const auto& lf : line_fifos)
-      if (lf.first == line) return true;
-    return false;
-  };
-  if (o.pty_link.empty() && o.fifo.empty() && o.edges.empty() && line_fifos.empty())
-    throw Failure(
-        "nothing to play into: give --pty LINK, --fifo PATH, --edges PATH and/or --line-fifo");
-  if (!o.pty_link.empty() && !o.fifo.empty()) throw Failure("--pty and --fifo: give one");
-  const bool serial = !o.pty_link.empty() || !o.fifo.empty();
-  if (o.unplug_at && !serial) throw Failure("--unplug-at needs --pty or --fifo");
-  if (o.unplug_at && !(*o.unplug_for > 0.0)) throw Failure("--unplug-for: must be > 0");
-  if (o.gap_at && !(*o.gap_for > 0.0)) throw Failure("--gap-for: must be > 0");
-  if (o.burst_at && !has_destination(static_cast<unsigned>(o.camera_line)))
-    throw Failure("--burst-at needs --edges or --line-fifo for the camera line");
-  if (o.burst_at && (o.burst_count <= 0 || o.burst_spacing_ms < 0.0))
-    throw Failure("--burst-count: must be > 0, --burst-spacing-ms >= 0");
+// What is played, in recording time, with the faults applied to it.
+struct Schedule {
+  std::int64_t t0 = 0;
+  std::vector<Chunk> chunks;
+  std::vector<Edge> edges;
+  std::vector<std::uint8_t> garbage;
+  std::vector<Event> events;         // in time order; `index` into chunks or edges
+  std::uint64_t edges_unrouted = 0;  // edges of lines with no destination: not played
+  std::uint64_t unplug_chunks = 0, unplug_bytes = 0;
+  nlohmann::json injected = nlohmann::json::object();  // the faults counted so far
 
-  Input in = load(o);
-  if (!in.damage.empty())
-    std::fprintf(stderr, "georef-play: %s: %s\n", o.input.c_str(), in.damage.c_str());
-  if (in.chunks.empty() && in.edges.empty()) throw Failure(o.input + ": nothing to play");
+  // The recording time `s` seconds after t0.
+  std::int64_t at(double s) const { return t0 + std::llround(s * 1e9); }
+};
 
-  // t0: the first event of the input (a byte chunk of the port or an edge).
+// t0: the first event of the input (a byte chunk of the port or an edge).
+std::int64_t first_event_time(const Input& in) {
   std::int64_t t0 = INT64_MAX;
   if (!in.chunks.empty()) t0 = in.chunks.front().t;
   for (const Edge& e : in.edges) t0 = std::min({t0, e.t_edge, e.t_write});
-  auto at = [&](double s) { return t0 + std::llround(s * 1e9); };
+  return t0;
+}
 
-  nlohmann::json injected = nlohmann::json::object();
-  // Edges: dropped PPS, injected bursts.
-  std::vector<Edge> edges;
+// Edges: dropped PPS, injected bursts, then only those of lines with a destination.
+void schedule_edges(const Options& o, const LineFifos& line_fifos, const Input& in, Schedule& s) {
+  std::vector<Edge>& edges = s.edges;
   std::uint64_t pps_dropped = 0;
   for (const Edge& e : in.edges) {
-    if (o.drop_pps_after && e.line == o.pps_line && e.t_edge >= at(*o.drop_pps_after)) {
+    if (o.drop_pps_after && e.line == o.pps_line && e.t_edge >= s.at(*o.drop_pps_after)) {
       ++pps_dropped;
       continue;
     }
     edges.push_back(e);
   }
   if (o.drop_pps_after)
-    injected["drop_pps"] = {
+    s.injected["drop_pps"] = {
         {"after_s", *o.drop_pps_after}, {"line", o.pps_line}, {"edges_dropped", pps_dropped}};
   if (o.burst_at) {
     for (int k = 0; k < o.burst_count; ++k) {
       Edge e;
-      e.t_edge = e.t_write = at(*o.burst_at) + std::llround(k * o.burst_spacing_ms * 1e6);
+      e.t_edge = e.t_write = s.at(*o.burst_at) + std::llround(k * o.burst_spacing_ms * 1e6);
       e.line = static_cast<std::uint16_t>(o.camera_line);
       e.injected = true;
       edges.push_back(e);
@@ -525,69 +564,94 @@ int play(const Options& o) {
     std::stable_sort(edges.begin(), edges.end(),
                      [](const Edge& a, const Edge& b) { return a.t_write < b.t_write; });
   }
-  std::uint64_t edges_unrouted = 0;  // edges of lines with no destination: not played
-  {
-    std::vector<Edge> routed;
-    for (const Edge& e : edges) {
-      if (has_destination(e.line)) {
-        routed.push_back(e);
-      } else {
-        ++edges_unrouted;
-      }
+  std::vector<Edge> routed;
+  for (const Edge& e : edges) {
+    if (has_destination(o, line_fifos, e.line)) {
+      routed.push_back(e);
+    } else {
+      ++s.edges_unrouted;
     }
-    edges.swap(routed);
   }
+  edges.swap(routed);
+}
 
-  // Byte chunks: the gap and the unplugged span drop theirs.
-  std::uint64_t gap_chunks = 0, gap_bytes = 0, unplug_chunks = 0, unplug_bytes = 0;
-  std::vector<Chunk> chunks;
+// Byte chunks: the gap and the unplugged span drop theirs. Then the garbage to insert.
+void schedule_bytes(const Options& o, Input& in, Schedule& s) {
+  const bool serial = plays_bytes(o);
+  std::uint64_t gap_chunks = 0, gap_bytes = 0;
   if (serial) {
     for (Chunk& c : in.chunks) {
-      if (o.gap_at && c.t >= at(*o.gap_at) && c.t < at(*o.gap_at + *o.gap_for)) {
+      if (o.gap_at && c.t >= s.at(*o.gap_at) && c.t < s.at(*o.gap_at + *o.gap_for)) {
         ++gap_chunks;
         gap_bytes += c.bytes.size();
         continue;
       }
-      if (o.unplug_at && c.t >= at(*o.unplug_at) && c.t < at(*o.unplug_at + *o.unplug_for)) {
-        ++unplug_chunks;
-        unplug_bytes += c.bytes.size();
+      if (o.unplug_at && c.t >= s.at(*o.unplug_at) && c.t < s.at(*o.unplug_at + *o.unplug_for)) {
+        ++s.unplug_chunks;
+        s.unplug_bytes += c.bytes.size();
         continue;
       }
-      chunks.push_back(std::move(c));
+      s.chunks.push_back(std::move(c));
     }
   }
   if (o.gap_at)
-    injected["gap"] = {{"at_s", *o.gap_at},
-                       {"for_s", *o.gap_for},
-                       {"chunks_dropped", gap_chunks},
-                       {"bytes_dropped", gap_bytes}};
-  std::vector<std::uint8_t> garbage;
+    s.injected["gap"] = {{"at_s", *o.gap_at},
+                         {"for_s", *o.gap_for},
+                         {"chunks_dropped", gap_chunks},
+                         {"bytes_dropped", gap_bytes}};
   if (o.garbage_at && serial) {
     std::mt19937_64 rng(o.seed);
-    garbage.resize(o.garbage_bytes);
-    for (auto& b : garbage) b = static_cast<std::uint8_t>(rng() >> 56);
+    s.garbage.resize(o.garbage_bytes);
+    for (auto& b : s.garbage) b = static_cast<std::uint8_t>(rng() >> 56);
   }
+}
 
-  std::vector<Event> events;
-  events.reserve(chunks.size() + edges.size() + 3);
-  for (std::size_t i = 0; i < chunks.size(); ++i)
-    events.push_back({chunks[i].t, EventKind::kChunk, i});
-  for (std::size_t i = 0; i < edges.size(); ++i)
-    events.push_back({edges[i].t_write, EventKind::kEdge, i});
+// Every chunk, edge and fault as one event, in time order (on a tie: by kind, as EventKind lists
+// them).
+void schedule_events(const Options& o, Schedule& s) {
+  std::vector<Event>& events = s.events;
+  events.reserve(s.chunks.size() + s.edges.size() + 3);
+  for (std::size_t i = 0; i < s.chunks.size(); ++i)
+    events.push_back({s.chunks[i].t, EventKind::kChunk, i});
+  for (std::size_t i = 0; i < s.edges.size(); ++i)
+    events.push_back({s.edges[i].t_write, EventKind::kEdge, i});
   if (o.unplug_at) {
-    events.push_back({at(*o.unplug_at), EventKind::kUnplug, 0});
-    events.push_back({at(*o.unplug_at + *o.unplug_for), EventKind::kReplug, 0});
+    events.push_back({s.at(*o.unplug_at), EventKind::kUnplug, 0});
+    events.push_back({s.at(*o.unplug_at + *o.unplug_for), EventKind::kReplug, 0});
   }
-  if (o.garbage_at && serial) events.push_back({at(*o.garbage_at), EventKind::kGarbage, 0});
+  if (o.garbage_at && plays_bytes(o))
+    events.push_back({s.at(*o.garbage_at), EventKind::kGarbage, 0});
   std::stable_sort(events.begin(), events.end(), [](const Event& a, const Event& b) {
     return a.t != b.t ? a.t < b.t : a.kind < b.kind;
   });
+}
 
-  // Outputs.
+// Takes the input's chunks (`in.chunks` is left moved from).
+Schedule make_schedule(const Options& o, const LineFifos& line_fifos, Input& in) {
+  Schedule s;
+  s.t0 = first_event_time(in);
+  schedule_edges(o, line_fifos, in, s);
+  schedule_bytes(o, in, s);
+  schedule_events(o, s);
+  return s;
+}
+
+// --- Opening the outputs ------------------------------------------------------------------------
+
+// The serial output (a pty or a FIFO) and the edge FIFOs. Not closed by a destructor: on an error
+// only the pty is cleaned up (the link removed), as the process exits anyway.
+struct Outputs {
   std::optional<Pty> pty;
   int serial_fd = -1, edge_fd = -1;
   std::vector<std::pair<unsigned, int>> line_fds;
-  auto cleanup = [&]() {
+
+  int serial_out() const { return pty ? pty->fd() : serial_fd; }
+  int edge_fd_for(unsigned line) const {
+    for (const auto& lf : line_fds)
+      if (lf.first == line) return lf.second;
+    return edge_fd;
+  }
+  void close_all() {
     if (serial_fd >= 0) ::close(serial_fd);
     if (edge_fd >= 0) ::close(edge_fd);
     serial_fd = edge_fd = -1;
@@ -596,222 +660,308 @@ int play(const Options& o) {
       lf.second = -1;
     }
     pty.reset();
-  };
+  }
+};
+
+// Opens the outputs in order (pty, FIFOs, edge FIFOs); a signal while waiting for a FIFO's reader
+// leaves the rest unopened (-1).
+void open_outputs(const Options& o, const LineFifos& line_fifos, Outputs& out) {
   if (!o.pty_link.empty()) {
-    pty.emplace(o.pty_link);
-    pty->check_link_free();
-    pty->plug();
-    std::printf("georef-play: pty %s -> %s\n", o.pty_link.c_str(), pty->slave().c_str());
+    out.pty.emplace(o.pty_link);
+    out.pty->check_link_free();
+    out.pty->plug();
+    std::printf("georef-play: pty %s -> %s\n", o.pty_link.c_str(), out.pty->slave().c_str());
   }
   if (!o.fifo.empty()) ensure_fifo(o.fifo);
   if (!o.edges.empty()) ensure_fifo(o.edges);
   if (!o.fifo.empty()) {
-    serial_fd = open_fifo(o.fifo, o.wait_reader);
-    if (serial_fd >= 0) std::printf("georef-play: fifo %s\n", o.fifo.c_str());
+    out.serial_fd = open_fifo(o.fifo, o.wait_reader);
+    if (out.serial_fd >= 0) std::printf("georef-play: fifo %s\n", o.fifo.c_str());
   }
   if (!o.edges.empty() && g_stop == 0) {
-    edge_fd = open_fifo(o.edges, o.wait_reader);
-    if (edge_fd >= 0) std::printf("georef-play: edges %s\n", o.edges.c_str());
+    out.edge_fd = open_fifo(o.edges, o.wait_reader);
+    if (out.edge_fd >= 0) std::printf("georef-play: edges %s\n", o.edges.c_str());
   }
   for (const auto& lf : line_fifos) {
     if (g_stop != 0) break;
     ensure_fifo(lf.second);
     const int fd = open_fifo(lf.second, o.wait_reader);
     if (fd >= 0) std::printf("georef-play: line %u edges %s\n", lf.first, lf.second.c_str());
-    line_fds.emplace_back(lf.first, fd);
+    out.line_fds.emplace_back(lf.first, fd);
   }
-  auto edge_fd_for = [&](unsigned line) {
-    for (const auto& lf : line_fds)
-      if (lf.first == line) return lf.second;
-    return edge_fd;
-  };
-  auto out_fd = [&]() { return pty ? pty->fd() : serial_fd; };
+}
 
-  const std::int64_t start = georef::hal::monotonic_ns() + std::llround(o.start_delay_ms * 1e6);
-  auto mono_of = [&](std::int64_t t) -> std::int64_t {
-    return start + std::llround(static_cast<double>(t - t0) / o.speed);
-  };
-  std::printf("georef-play: start_mono_ns=%" PRId64 " t0_ns=%" PRId64 " speed=%.17g\n", start, t0,
-              o.speed);
-  std::fflush(stdout);
+// --- The pacing loop ----------------------------------------------------------------------------
 
+// What the pacing loop counts.
+struct Counts {
   Lateness byte_late, edge_late;
   std::uint64_t chunks_written = 0, bytes_written = 0, edges_written = 0, injected_edges = 0;
   std::uint64_t overrun_chunks = 0, overrun_bytes = 0, no_reader_bytes = 0, edges_lost = 0;
   std::int64_t unread_at_unplug = 0, hangup_mono = 0, replug_mono = 0;
   std::uint64_t bytes_before_unplug = 0, garbage_offset = 0;
-  bool overrun = false;
-  bool unplugged = false;
-  const auto max_block = std::llround(o.max_block_ms * 1e6);
+};
 
-  auto write_bytes = [&](const std::uint8_t* data, std::size_t n, std::int64_t scheduled) {
-    const int fd = out_fd();
+// Plays the schedule's events, each when CLOCK_MONOTONIC reaches start + (t - t0) / speed.
+class Pacer {
+ public:
+  Pacer(const Options& o, const Schedule& s, Outputs& out, std::int64_t start)
+      : o_(o), s_(s), out_(out), start_(start), max_block_(std::llround(o.max_block_ms * 1e6)) {}
+
+  // Until the last event or a signal.
+  void run() {
+    for (const Event& ev : s_.events) {
+      const std::int64_t scheduled = mono_of(ev.t);
+      if (!sleep_until(scheduled)) break;
+      switch (ev.kind) {
+        case EventKind::kChunk: {
+          reopen_fifo_if_needed();
+          const Chunk& c = s_.chunks[ev.index];
+          write_bytes(c.bytes.data(), c.bytes.size(), scheduled);
+          break;
+        }
+        case EventKind::kGarbage:
+          c_.garbage_offset = c_.bytes_written;
+          write_bytes(s_.garbage.data(), s_.garbage.size(), scheduled);
+          break;
+        case EventKind::kEdge:
+          write_edge(s_.edges[ev.index], scheduled);
+          break;
+        case EventKind::kUnplug:
+          unplug();
+          break;
+        case EventKind::kReplug:
+          replug();
+          break;
+      }
+    }
+  }
+
+  Counts take_counts() { return std::move(c_); }
+
+ private:
+  std::int64_t mono_of(std::int64_t t) const {
+    return start_ + std::llround(static_cast<double>(t - s_.t0) / o_.speed);
+  }
+
+  void write_bytes(const std::uint8_t* data, std::size_t n, std::int64_t scheduled) {
+    const int fd = out_.serial_out();
     if (fd < 0) {
-      no_reader_bytes += n;
+      c_.no_reader_bytes += n;
       return;
     }
     std::size_t written = 0;
-    const WriteResult r = write_chunk(fd, data, n, max_block, overrun, written);
-    byte_late.add(georef::hal::monotonic_ns() - scheduled);
-    bytes_written += written;
+    const WriteResult r = write_chunk(fd, data, n, max_block_, overrun_, written);
+    c_.byte_late.add(georef::hal::monotonic_ns() - scheduled);
+    c_.bytes_written += written;
     if (r == WriteResult::kOverrun) {
-      ++overrun_chunks;
-      overrun_bytes += n - written;
+      ++c_.overrun_chunks;
+      c_.overrun_bytes += n - written;
     } else if (r == WriteResult::kNoReader) {
-      no_reader_bytes += n - written;
-      if (!pty && serial_fd >= 0 && o.wait_reader) {  // the FIFO's reader left: wait for the next
-        ::close(serial_fd);
-        serial_fd = ::open(o.fifo.c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC);  // -1: ENXIO
+      c_.no_reader_bytes += n - written;
+      // The FIFO's reader left: wait for the next.
+      if (!out_.pty && out_.serial_fd >= 0 && o_.wait_reader) {
+        ::close(out_.serial_fd);
+        out_.serial_fd = ::open(o_.fifo.c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC);  // -1: ENXIO
       }
     }
-    if (written == n) ++chunks_written;
-  };
-  auto reopen_fifo_if_needed = [&]() {
-    if (!pty && serial_fd < 0 && !o.fifo.empty() && !unplugged)
-      serial_fd = ::open(o.fifo.c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC);
-  };
+    if (written == n) ++c_.chunks_written;
+  }
 
-  for (const Event& ev : events) {
-    const std::int64_t scheduled = mono_of(ev.t);
-    if (!sleep_until(scheduled)) break;
-    switch (ev.kind) {
-      case EventKind::kChunk: {
-        reopen_fifo_if_needed();
-        const Chunk& c = chunks[ev.index];
-        write_bytes(c.bytes.data(), c.bytes.size(), scheduled);
-        break;
-      }
-      case EventKind::kGarbage:
-        garbage_offset = bytes_written;
-        write_bytes(garbage.data(), garbage.size(), scheduled);
-        break;
-      case EventKind::kEdge: {
-        const Edge& e = edges[ev.index];
-        char line[96];
-        const int n = std::snprintf(line, sizeof line, "edge %u %s %" PRId64 "\n",
-                                    static_cast<unsigned>(e.line), e.rising ? "rise" : "fall",
-                                    mono_of(e.t_edge));
-        const ssize_t w = ::write(edge_fd_for(e.line), line, static_cast<std::size_t>(n));
-        edge_late.add(georef::hal::monotonic_ns() - scheduled);
-        if (w == n) {
-          ++edges_written;
-          injected_edges += e.injected ? 1 : 0;
-        } else {
-          ++edges_lost;  // the pipe is full (nobody reads) or a partial write
-        }
-        break;
-      }
-      case EventKind::kUnplug:
-        bytes_before_unplug = bytes_written;
-        if (pty) {
-          unread_at_unplug = pty->unplug();
-        } else if (serial_fd >= 0) {
-          ::close(serial_fd);
-          serial_fd = -1;
-        }
-        unplugged = true;
-        hangup_mono = georef::hal::monotonic_ns();
-        std::printf("georef-play: unplugged at mono_ns=%" PRId64 "\n", hangup_mono);
-        std::fflush(stdout);
-        break;
-      case EventKind::kReplug:
-        if (pty) {
-          pty->plug();
-          std::printf("georef-play: replugged %s -> %s\n", pty->link().c_str(),
-                      pty->slave().c_str());
-        } else {
-          serial_fd = open_fifo(o.fifo, o.wait_reader);
-        }
-        unplugged = false;
-        replug_mono = georef::hal::monotonic_ns();
-        std::fflush(stdout);
-        break;
+  void reopen_fifo_if_needed() {
+    if (!out_.pty && out_.serial_fd < 0 && !o_.fifo.empty() && !unplugged_)
+      out_.serial_fd = ::open(o_.fifo.c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC);
+  }
+
+  void write_edge(const Edge& e, std::int64_t scheduled) {
+    char line[96];
+    const int n =
+        std::snprintf(line, sizeof line, "edge %u %s %" PRId64 "\n", static_cast<unsigned>(e.line),
+                      e.rising ? "rise" : "fall", mono_of(e.t_edge));
+    const ssize_t w = ::write(out_.edge_fd_for(e.line), line, static_cast<std::size_t>(n));
+    c_.edge_late.add(georef::hal::monotonic_ns() - scheduled);
+    if (w == n) {
+      ++c_.edges_written;
+      c_.injected_edges += e.injected ? 1 : 0;
+    } else {
+      ++c_.edges_lost;  // the pipe is full (nobody reads) or a partial write
     }
   }
-  // The end: let the reader drain the pty (a hang-up discards what it has not read), then hold.
-  if (pty && g_stop == 0) {
+
+  void unplug() {
+    c_.bytes_before_unplug = c_.bytes_written;
+    if (out_.pty) {
+      c_.unread_at_unplug = out_.pty->unplug();
+    } else if (out_.serial_fd >= 0) {
+      ::close(out_.serial_fd);
+      out_.serial_fd = -1;
+    }
+    unplugged_ = true;
+    c_.hangup_mono = georef::hal::monotonic_ns();
+    std::printf("georef-play: unplugged at mono_ns=%" PRId64 "\n", c_.hangup_mono);
+    std::fflush(stdout);
+  }
+
+  void replug() {
+    if (out_.pty) {
+      out_.pty->plug();
+      std::printf("georef-play: replugged %s -> %s\n", out_.pty->link().c_str(),
+                  out_.pty->slave().c_str());
+    } else {
+      out_.serial_fd = open_fifo(o_.fifo, o_.wait_reader);
+    }
+    unplugged_ = false;
+    c_.replug_mono = georef::hal::monotonic_ns();
+    std::fflush(stdout);
+  }
+
+  const Options& o_;
+  const Schedule& s_;
+  Outputs& out_;
+  const std::int64_t start_;
+  const std::int64_t max_block_;
+  bool overrun_ = false;
+  bool unplugged_ = false;
+  Counts c_;
+};
+
+// Prints the mapping of recording time onto CLOCK_MONOTONIC; returns the start, --start-delay-ms
+// from now.
+std::int64_t announce_start(const Options& o, std::int64_t t0) {
+  const std::int64_t start = georef::hal::monotonic_ns() + std::llround(o.start_delay_ms * 1e6);
+  std::printf("georef-play: start_mono_ns=%" PRId64 " t0_ns=%" PRId64 " speed=%.17g\n", start, t0,
+              o.speed);
+  std::fflush(stdout);
+  return start;
+}
+
+// The end: let the reader drain the pty (a hang-up discards what it has not read), then hold.
+// Returns the bytes left unread in the pty (-1 without one).
+std::int64_t drain_and_hold(const Options& o, Outputs& out) {
+  if (out.pty && g_stop == 0) {
     const std::int64_t drain_end = georef::hal::monotonic_ns() + std::llround(o.drain_ms * 1e6);
-    while (g_stop == 0 && pty->unread() > 0 && georef::hal::monotonic_ns() < drain_end)
+    while (g_stop == 0 && out.pty->unread() > 0 && georef::hal::monotonic_ns() < drain_end)
       sleep_until(georef::hal::monotonic_ns() + kNsPerMs);
   }
   if (g_stop == 0 && o.hold_ms > 0)
     sleep_until(georef::hal::monotonic_ns() + std::llround(o.hold_ms * 1e6));
-  const std::int64_t unread_at_end = pty ? pty->take_unread() : -1;
-  const std::int64_t end = georef::hal::monotonic_ns();
-  cleanup();
+  return out.pty ? out.pty->take_unread() : -1;
+}
 
+// --- The report ---------------------------------------------------------------------------------
+
+// How the play went: its span on CLOCK_MONOTONIC, the counts, the faults injected.
+struct Outcome {
+  std::int64_t start = 0, end = 0;
+  std::int64_t unread_at_end = -1;
+  Counts counts;
+  nlohmann::json injected;
+};
+
+// The schedule's faults with what the pacing loop counted of the unplug, garbage and burst.
+nlohmann::json injected_faults(const Options& o, const Schedule& s, const Counts& c) {
+  nlohmann::json injected = s.injected;
   if (o.unplug_at) {
     injected["unplug"] = {{"at_s", *o.unplug_at},
                           {"for_s", *o.unplug_for},
-                          {"chunks_dropped", unplug_chunks},
-                          {"bytes_dropped", unplug_bytes},
-                          {"bytes_written_before", bytes_before_unplug},
-                          {"bytes_unread_at_unplug", unread_at_unplug},
-                          {"unplug_mono_ns", hangup_mono},
-                          {"replug_mono_ns", replug_mono}};
+                          {"chunks_dropped", s.unplug_chunks},
+                          {"bytes_dropped", s.unplug_bytes},
+                          {"bytes_written_before", c.bytes_before_unplug},
+                          {"bytes_unread_at_unplug", c.unread_at_unplug},
+                          {"unplug_mono_ns", c.hangup_mono},
+                          {"replug_mono_ns", c.replug_mono}};
   }
-  if (o.garbage_at && serial) {
+  if (o.garbage_at && plays_bytes(o)) {
     injected["garbage"] = {{"at_s", *o.garbage_at},
-                           {"bytes", garbage.size()},
+                           {"bytes", s.garbage.size()},
                            {"seed", o.seed},
-                           {"stream_offset", garbage_offset},
-                           {"hex", hex(garbage)}};
+                           {"stream_offset", c.garbage_offset},
+                           {"hex", hex(s.garbage)}};
   }
   if (o.burst_at) {
     injected["burst"] = {{"at_s", *o.burst_at},
                          {"count", o.burst_count},
                          {"spacing_ms", o.burst_spacing_ms},
                          {"line", o.camera_line},
-                         {"edges_written", injected_edges}};
+                         {"edges_written", c.injected_edges}};
   }
+  return injected;
+}
 
+void print_summary(const Options& o, const Input& in, const Outcome& r) {
+  const Counts& c = r.counts;
   std::printf("georef-play: %s (%s): %llu chunks, %llu bytes, %llu edges written in %.3f s%s\n",
-              o.input.c_str(), in.kind.c_str(), static_cast<unsigned long long>(chunks_written),
-              static_cast<unsigned long long>(bytes_written),
-              static_cast<unsigned long long>(edges_written),
-              static_cast<double>(end - start) * 1e-9, g_stop != 0 ? " (stopped)" : "");
-  std::fputs(byte_late.line("bytes").c_str(), stdout);
-  std::fputs(edge_late.line("edges").c_str(), stdout);
-  if (overrun_bytes + no_reader_bytes + edges_lost > 0)
+              o.input.c_str(), in.kind.c_str(), static_cast<unsigned long long>(c.chunks_written),
+              static_cast<unsigned long long>(c.bytes_written),
+              static_cast<unsigned long long>(c.edges_written),
+              static_cast<double>(r.end - r.start) * 1e-9, g_stop != 0 ? " (stopped)" : "");
+  std::fputs(c.byte_late.line("bytes").c_str(), stdout);
+  std::fputs(c.edge_late.line("edges").c_str(), stdout);
+  if (c.overrun_bytes + c.no_reader_bytes + c.edges_lost > 0)
     std::printf("  lost: %llu bytes to overruns (%llu chunks), %llu without a reader, %llu edges\n",
-                static_cast<unsigned long long>(overrun_bytes),
-                static_cast<unsigned long long>(overrun_chunks),
-                static_cast<unsigned long long>(no_reader_bytes),
-                static_cast<unsigned long long>(edges_lost));
-  for (auto it = injected.begin(); it != injected.end(); ++it)
+                static_cast<unsigned long long>(c.overrun_bytes),
+                static_cast<unsigned long long>(c.overrun_chunks),
+                static_cast<unsigned long long>(c.no_reader_bytes),
+                static_cast<unsigned long long>(c.edges_lost));
+  for (auto it = r.injected.begin(); it != r.injected.end(); ++it)
     std::printf("  injected %s: %s\n", it.key().c_str(), it.value().dump().c_str());
   std::fflush(stdout);
+}
 
-  if (!o.report.empty()) {
-    nlohmann::json j = {{"input", o.input},
-                        {"kind", in.kind},
-                        {"port", o.port},
-                        {"speed", o.speed},
-                        {"start_mono_ns", start},
-                        {"t0_ns", t0},
-                        {"end_mono_ns", end},
-                        {"stopped", g_stop != 0},
-                        {"chunks_written", chunks_written},
-                        {"bytes_written", bytes_written},
-                        {"edges_written", edges_written},
-                        {"other_port_chunks", in.other_port_chunks},
-                        {"overrun_chunks", overrun_chunks},
-                        {"overrun_bytes", overrun_bytes},
-                        {"no_reader_bytes", no_reader_bytes},
-                        {"edges_lost", edges_lost},
-                        {"edges_unrouted", edges_unrouted},
-                        {"bytes_unread_at_end", unread_at_end},
-                        {"timing_bytes", byte_late.json()},
-                        {"timing_edges", edge_late.json()},
-                        {"injected", injected}};
-    const std::string tmp = o.report + ".tmp";
-    {
-      std::ofstream f(tmp, std::ios::trunc);
-      f << j.dump(2) << "\n";
-      if (!f) throw Failure(tmp + ": write failed");
-    }
-    if (std::rename(tmp.c_str(), o.report.c_str()) != 0) throw Failure(errno_text(o.report));
+// --report FILE: written as FILE.tmp, then renamed over FILE.
+void write_report(const Options& o, const Input& in, const Schedule& s, const Outcome& r) {
+  const Counts& c = r.counts;
+  nlohmann::json j = {{"input", o.input},
+                      {"kind", in.kind},
+                      {"port", o.port},
+                      {"speed", o.speed},
+                      {"start_mono_ns", r.start},
+                      {"t0_ns", s.t0},
+                      {"end_mono_ns", r.end},
+                      {"stopped", g_stop != 0},
+                      {"chunks_written", c.chunks_written},
+                      {"bytes_written", c.bytes_written},
+                      {"edges_written", c.edges_written},
+                      {"other_port_chunks", in.other_port_chunks},
+                      {"overrun_chunks", c.overrun_chunks},
+                      {"overrun_bytes", c.overrun_bytes},
+                      {"no_reader_bytes", c.no_reader_bytes},
+                      {"edges_lost", c.edges_lost},
+                      {"edges_unrouted", s.edges_unrouted},
+                      {"bytes_unread_at_end", r.unread_at_end},
+                      {"timing_bytes", c.byte_late.json()},
+                      {"timing_edges", c.edge_late.json()},
+                      {"injected", r.injected}};
+  const std::string tmp = o.report + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::trunc);
+    f << j.dump(2) << "\n";
+    if (!f) throw Failure(tmp + ": write failed");
   }
+  if (std::rename(tmp.c_str(), o.report.c_str()) != 0) throw Failure(errno_text(o.report));
+}
+
+// --- Playing ------------------------------------------------------------------------------------
+
+int play(const Options& o) {
+  const LineFifos line_fifos = check_options(o);
+  Input in = open_input(o);
+  const Schedule s = make_schedule(o, line_fifos, in);
+
+  Outputs out;
+  open_outputs(o, line_fifos, out);
+  Outcome r;
+  r.start = announce_start(o, s.t0);
+  Pacer pacer(o, s, out, r.start);
+  pacer.run();
+  r.unread_at_end = drain_and_hold(o, out);
+  r.end = georef::hal::monotonic_ns();
+  out.close_all();
+
+  r.counts = pacer.take_counts();
+  r.injected = injected_faults(o, s, r.counts);
+  print_summary(o, in, r);
+  if (!o.report.empty()) write_report(o, in, s, r);
   if (g_stop != 0) return 128 + g_stop;
   return 0;
 }
