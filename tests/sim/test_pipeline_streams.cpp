@@ -236,6 +236,12 @@ TEST_P(PipelineTimeJumps, HostEdgesFollowTheReceiversTimeLine) {
   EXPECT_EQ(pipeline->counters().receiver_time_jumps_back, 1u);
   EXPECT_EQ(pipeline->georeferencer().clock().counters().relabels, 2u);
   EXPECT_EQ(pipeline->georeferencer().history().counters().time_jumps_back, 1u);
+  // The plausibility gate starts anew on the new time line: nothing refused, no jump of the
+  // track (judged against the old line's last solution, the first solutions after the jump back
+  // would look 210 m off).
+  EXPECT_EQ(pipeline->counters().nav_implausible, 0u);
+  EXPECT_EQ(pipeline->counters().nav_jumps_confirmed, 0u);
+  EXPECT_EQ(pipeline->counters().nav_records_off_time_line, 0u);
 
   int unflagged = 0, coarse = 0, must_be_flagged = 0, must_be_clean = 0;
   for (std::size_t i = 0; i < sink.records.size(); ++i) {
