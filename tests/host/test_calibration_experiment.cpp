@@ -157,6 +157,53 @@ nav_correlation_s = 60.5
   EXPECT_EQ(seed.runs[0].control, hc::ControlChoice::file);
 }
 
+// project.json's navigation is the plan's default; a key of the plan (top level or run) wins.
+TEST(CalibrationExperiment, ProjectNavigationIsThePlansDefault) {
+  hp::NavigationSettings nav;
+  nav.position_sigma_m = std::array<double, 3>{0.02, 0.03, 0.04};
+  nav.attitude_sigma_mgon = std::array<double, 3>{5.0, 6.0, 7.0};
+  nav.row_sigmas = false;
+  nav.position_correlation_s = 100.0;
+  nav.attitude_correlation_s = 300.0;
+  nav.max_gap_s = 30.0;
+  const std::string text = R"(methods = ["two-step", "two-step-corr"]
+nav_attitude_sigma_mgon = [9, 9, 9]
+
+[[run]]
+name = "project"
+
+[[run]]
+name = "own"
+nav_position_sigma_m = [0.5, 0.5, 0.5]
+nav_correlation_s = 50
+)";
+  const hc::Plan p = hc::parse_plan(text, "plan.toml", &nav);
+  ASSERT_EQ(p.runs.size(), 2u);
+  const hc::PlanRun& a = p.runs[0];
+  EXPECT_DOUBLE_EQ(a.navigation.sigma[0], 0.02);                        // project.json's
+  EXPECT_DOUBLE_EQ(a.navigation.sigma[2], 0.04);
+  EXPECT_NEAR(a.navigation.sigma[3], 9e-3 * core::kPi / 200.0, 1e-18);  // the plan's, 9 mgon
+  EXPECT_FALSE(a.navigation.row_sigmas);
+  EXPECT_DOUBLE_EQ(a.navigation.max_gap_s, 30.0);
+  // The two-step's model takes project.json's T per group, and so do the -corr methods.
+  EXPECT_DOUBLE_EQ(a.navigation.group_correlation_time_s(0), 100.0);
+  EXPECT_DOUBLE_EQ(a.navigation.group_correlation_time_s(3), 300.0);
+  EXPECT_DOUBLE_EQ(a.correlation_time_s, 100.0);
+  ASSERT_TRUE(a.attitude_correlation_time_s.has_value());
+  EXPECT_DOUBLE_EQ(*a.attitude_correlation_time_s, 300.0);
+
+  const hc::PlanRun& b = p.runs[1];
+  EXPECT_DOUBLE_EQ(b.navigation.sigma[0], 0.5);
+  EXPECT_DOUBLE_EQ(b.correlation_time_s, 50.0);  // the run's one T, for both groups
+  EXPECT_FALSE(b.attitude_correlation_time_s.has_value());
+
+  // Without project.json's navigation: the defaults as before (600 s for the -corr methods).
+  const hc::Plan q = hc::parse_plan(text, "plan.toml");
+  EXPECT_DOUBLE_EQ(q.runs[0].navigation.sigma[0], 0.06);
+  EXPECT_DOUBLE_EQ(q.runs[0].correlation_time_s, 600.0);
+  EXPECT_DOUBLE_EQ(q.runs[0].navigation.correlation_time_s, 0.0);
+}
+
 // Every kind of bad plan: one line, FILE:LINE:COLUMN of the offending place.
 TEST(CalibrationExperiment, BadPlansGiveOneLineWithThePlace) {
   const std::string run = "[[run]]\nname = \"r\"\n";

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "georef/host/calibration/at.hpp"
@@ -25,13 +26,28 @@ struct ExperimentCommandOptions {
 
 int run_experiment_command(const ExperimentCommandOptions& o) {
   const char* me = "georef experiment";
+  // project.json's navigation (the flight's error model) is the plan's default, as it is the
+  // options' default in calibrate; the plan's keys win.
+  std::optional<hp::NavigationSettings> navigation;
+  try {
+    navigation = hp::read_project_navigation(std::filesystem::path(o.dir) / "project.json");
+  } catch (const hp::ProjectError& e) {
+    std::fprintf(stderr, "%s: %s\n", me, e.what());
+    return 1;
+  }
   hc::Plan plan;
   try {
     if (o.plan.empty()) throw hc::PlanError("--plan FILE is required");
-    plan = hc::read_plan(o.plan);
+    plan = hc::read_plan(o.plan, navigation ? &*navigation : nullptr);
   } catch (const hc::PlanError& e) {
     std::fprintf(stderr, "%s: %s\n", me, e.what());
     return 2;
+  }
+  if (navigation && navigation->noise_model && *navigation->noise_model == "estimate") {
+    std::fprintf(stderr,
+                 "%s: warning: project.json's navigation noise_model \"estimate\" is not used: "
+                 "an experiment runs the plan's (or project.json's given) model\n",
+                 me);
   }
   try {
     const auto t0 = std::chrono::steady_clock::now();

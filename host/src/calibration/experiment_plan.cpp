@@ -40,7 +40,32 @@ struct Defaults {
   std::string methods_where;
   NavigationErrorModel navigation;
   double correlation_time_s = 600.0;
+  std::optional<double> attitude_correlation_time_s;
 };
+
+// project.json's navigation as the plan's defaults (the plan's keys then override them), as
+// `georef calibrate` takes it under its options.
+void apply_project_navigation(const project::NavigationSettings& nav, Defaults& d) {
+  if (nav.position_sigma_m) {
+    for (std::size_t k = 0; k < 3; ++k) d.navigation.sigma[k] = (*nav.position_sigma_m)[k];
+  }
+  if (nav.attitude_sigma_mgon) {
+    for (std::size_t k = 0; k < 3; ++k) {
+      d.navigation.sigma[3 + k] = core::mgon_to_rad((*nav.attitude_sigma_mgon)[k]);
+    }
+  }
+  if (nav.row_sigmas) d.navigation.row_sigmas = *nav.row_sigmas;
+  if (nav.max_gap_s) d.navigation.max_gap_s = *nav.max_gap_s;
+  if (nav.position_correlation_s || nav.attitude_correlation_s) {
+    const double T_position = nav.position_correlation_s.value_or(0.0);
+    const double T_attitude = nav.attitude_correlation_s.value_or(T_position);
+    d.navigation.correlation_time_s = T_position;
+    d.navigation.attitude_correlation_time_s = T_attitude;
+    // The -corr methods need T > 0; a white group of project.json keeps their default.
+    if (T_position > 0.0) d.correlation_time_s = T_position;
+    if (T_attitude > 0.0) d.attitude_correlation_time_s = T_attitude;
+  }
+}
 
 class PlanReader {
  public:
@@ -323,13 +348,17 @@ PlanRun parse_run(const PlanReader& r, const toml::table& t, std::size_t index, 
 
   run.navigation = d.navigation;
   run.correlation_time_s = d.correlation_time_s;
+  run.attitude_correlation_time_s = d.attitude_correlation_time_s;
   r.navigation(t, context, run.navigation, run.correlation_time_s);
+  // The run's own nav_correlation_s is one T for both groups, as the top level's.
+  if (t.get("nav_correlation_s") != nullptr) run.attitude_correlation_time_s.reset();
   return run;
 }
 
 }  // namespace
 
-Plan parse_plan(const std::string& text, const std::string& name) {
+Plan parse_plan(const std::string& text, const std::string& name,
+                const project::NavigationSettings* project_navigation) {
   toml::table root;
   try {
     root = toml::parse(text, name);
@@ -355,8 +384,10 @@ Plan parse_plan(const std::string& text, const std::string& name) {
     }
   }
   Defaults d;
+  if (project_navigation != nullptr) apply_project_navigation(*project_navigation, d);
   if (const toml::node* n = root.get("methods")) d.methods = r.methods(*n, "");
   r.navigation(root, "", d.navigation, d.correlation_time_s);
+  if (root.get("nav_correlation_s") != nullptr) d.attitude_correlation_time_s.reset();
 
   const toml::node* runs = root.get("run");
   if (runs == nullptr) {
@@ -372,13 +403,14 @@ Plan parse_plan(const std::string& text, const std::string& name) {
   return plan;
 }
 
-Plan read_plan(const std::filesystem::path& path) {
+Plan read_plan(const std::filesystem::path& path,
+               const project::NavigationSettings* project_navigation) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw PlanError(path.string() + ": cannot open for reading");
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw PlanError(path.string() + ": read error");
-  return parse_plan(text.str(), path.string());
+  return parse_plan(text.str(), path.string(), project_navigation);
 }
 
 }  // namespace georef::host::calibration

@@ -54,6 +54,7 @@ MethodOptions method_options(const Plan& plan, const PlanRun& p, const Experimen
   mo.nominal_mount = plan.nominal_mount;
   mo.navigation = p.navigation;
   mo.correlation_time_s = p.correlation_time_s;
+  mo.attitude_correlation_time_s = p.attitude_correlation_time_s;
   mo.solver = options.solver;
   if (p.start == "nominal") {
     mo.start = plan.nominal_mount;

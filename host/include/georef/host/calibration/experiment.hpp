@@ -64,6 +64,9 @@ struct PlanRun {
   /// pitch, heading in rad) and T (s, > 0) of the -corr methods.
   NavigationErrorModel navigation;
   double correlation_time_s = 600.0;
+  /// The attitude group's own T of the -corr methods (project.json's attitude_correlation_s);
+  /// none: the attitude errors take correlation_time_s.
+  std::optional<double> attitude_correlation_time_s;
 };
 
 struct Plan {
@@ -79,9 +82,14 @@ struct Plan {
 /// Parses a plan (docs/experiment.md); `name` is the file name used in messages. PlanError with
 /// FILE:LINE:COLUMN for a TOML syntax error, an unknown key, a wrong type or value, a duplicate
 /// run name or method, an unknown method (the message lists the known ones), a bad start.
-Plan parse_plan(const std::string& text, const std::string& name);
+/// `project_navigation`: the project's own error model (project.json's `navigation`), the
+/// defaults under the plan's keys: sigmas, row_sigmas, the correlation times (the two-step's
+/// model and the -corr methods' T per group) and max_gap_s; a key of the plan wins over it.
+Plan parse_plan(const std::string& text, const std::string& name,
+                const project::NavigationSettings* project_navigation = nullptr);
 /// Reads and parses `path` (PlanError "FILE: cannot open for reading").
-Plan read_plan(const std::filesystem::path& path);
+Plan read_plan(const std::filesystem::path& path,
+               const project::NavigationSettings* project_navigation = nullptr);
 
 /// The `count` control points spread over the block of `selected`, deterministically.
 /// Candidates: the ground points whose role in `selected` is control and that are seen in at
