@@ -163,10 +163,23 @@ GateRelease NavPlausibilityGate::push(const NavSample& sample) {
     out.released[out.count++] = GatedSample{sample, false};
     return out;
   }
-  const State& newest = holding_ ? held_state_ : reference_;
-  if ((have_reference_ || holding_) && sample.t_gps <= newest.t_gps) {
-    // Not later than what the gate has: the history refuses it or it is a duplicate; no test.
+  if (have_reference_ && sample.t_gps <= reference_.t_gps) {
+    // Not later than the newest solution passed: the history refuses it (out of order or a
+    // duplicate, counted there); no test.
     out.released[out.count++] = GatedSample{sample, false};
+    return out;
+  }
+  if (holding_ && sample.t_gps <= held_state_.t_gps) {
+    // Between the reference and the held solution (the stream stepped back a little): judged
+    // against the reference alone; the held one still waits for a later solution.
+    if (have_reference_ && test(reference_, candidate) == Implausibility::kNone) {
+      ++counters_.passed;
+      release(sample, candidate, pending_break_);
+      pending_break_ = false;
+    } else {
+      ++counters_.dropped;
+      pending_break_ = true;
+    }
     return out;
   }
   if (!have_reference_ && !holding_) {

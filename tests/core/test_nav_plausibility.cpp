@@ -230,6 +230,26 @@ TEST(NavPlausibilityGate, OutOfOrderAndDuplicatesPassUnjudgedForTheHistory) {
   EXPECT_EQ(gate.counters().held, 0u) << "the duplicate must not have become the reference";
 }
 
+TEST(NavPlausibilityGate, ASolutionBetweenTheReferenceAndAHeldOneIsJudgedToo) {
+  // Solution 3 is held (1 km up); then one stamped between 2 and 3 arrives. It is judged against
+  // 2 (not passed unjudged ahead of the held one): a good one passes, a corrupted one is refused.
+  for (const double off_m : {0.0, 500.0}) {
+    auto gate = configured_gate();
+    Released out;
+    for (std::int64_t k = 0; k < 3; ++k) collect(gate.push(straight(k)), out);
+    NavSample held = straight(3);
+    held.position.h_ell_m += 1000.0;
+    collect(gate.push(held), out);
+    NavSample between = straight(2);
+    between.t_gps = between.t_gps + k200Hz_ns / 2;
+    between.position.h_ell_m += off_m;
+    collect(gate.push(between), out);
+    EXPECT_EQ(out.t_ns.size(), off_m == 0.0 ? 4u : 3u) << off_m;
+    EXPECT_EQ(gate.counters().dropped, off_m == 0.0 ? 0u : 1u) << off_m;
+    EXPECT_TRUE(gate.holding());
+  }
+}
+
 TEST(NavPlausibilityGate, NonFiniteSolutionsNeverBecomeTheReference) {
   auto gate = configured_gate();
   Released out;

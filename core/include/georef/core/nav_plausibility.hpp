@@ -81,7 +81,7 @@ class NavPlausibilityGate {
   struct Counters {
     std::uint64_t passed = 0;     ///< released at once
     std::uint64_t held = 0;       ///< failed a test against the reference and were held
-    std::uint64_t dropped = 0;    ///< held and not confirmed: refused as implausible
+    std::uint64_t dropped = 0;    ///< refused as implausible (held and not confirmed)
     std::uint64_t confirmed = 0;  ///< held and confirmed by the next solution: released
     /// Held solutions by the first test they failed.
     std::uint64_t speed = 0, position = 0, velocity = 0, attitude = 0;
@@ -90,7 +90,8 @@ class NavPlausibilityGate {
   ConfigCheck configure(const PlausibilityLimits& limits);
 
   /// A solution (time-ordered, as the assembler emits them). Solutions not later than the
-  /// reference pass unchecked: out-of-order handling is the history's.
+  /// reference pass unchecked: out-of-order handling is the history's. One between the reference
+  /// and a held solution is judged against the reference alone.
   GateRelease push(const NavSample& sample);
   /// End of stream: a solution still held was never confirmed; it is dropped (and counted).
   void flush();
