@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "georef/core/georeferencer.hpp"
+#include "georef/core/nav_plausibility.hpp"
 #include "georef/core/units.hpp"
 #include "sim/flight.hpp"
 
@@ -74,6 +75,28 @@ void BM_NavSampleIngest(benchmark::State& state) {
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
 }
 BENCHMARK(BM_NavSampleIngest);
+
+// Cost of the plausibility gate per solution (the pipeline runs it before NavSampleIngest): the
+// solution to ECEF and R_G_b, the four tests against the reference with its predicted turn.
+void BM_PlausibilityGate(benchmark::State& state) {
+  const auto& samples = flight_samples();
+  core::NavPlausibilityGate gate;
+  gate.configure(core::PlausibilityLimits{});
+  std::size_t i = 0;
+  std::int64_t lap = 0;
+  for (auto _ : state) {
+    core::NavSample s = samples[i];
+    s.t_gps += lap * 600 * kNsPerSecond;
+    benchmark::DoNotOptimize(gate.push(s));
+    if (++i == samples.size()) {
+      i = 0;
+      ++lap;
+    }
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+  state.counters["held"] = static_cast<double>(gate.counters().held);
+}
+BENCHMARK(BM_PlausibilityGate);
 
 // Cost of one EO: a receiver mark inside the full history -> search, Hermite + slerp, chain,
 // IMU and camera geodetic, optionally the grid projection and grid-referred attitude.

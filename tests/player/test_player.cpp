@@ -40,6 +40,7 @@
 #include <nlohmann/json.hpp>
 
 #include "georef/firmware/recording_reader.hpp"
+#include "georef/hal/clock.hpp"
 #include "georef/hal/fd_stream.hpp"
 #include "player/simstream.hpp"
 #include "sim/flight.hpp"
@@ -54,10 +55,9 @@ using georef::tools::player::SimstreamOptions;
 constexpr std::int64_t kMs = 1'000'000;
 constexpr std::int64_t kS = 1'000'000'000;
 
+// The test's own clock reads are the HAL's (the player and the daemon stamp with it too).
 std::int64_t mono_now() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * kS + ts.tv_nsec;
+  return georef::hal::monotonic_ns();
 }
 
 // --- Processes ----------------------------------------------------------------------------------
