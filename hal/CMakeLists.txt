@@ -5,7 +5,8 @@
 # into the real library):
 #   georef_hal_base  clocks, error texts, back-off, the edge gate (no third-party library)
 #   georef_hal_gpio  GpioEdgeSource + GpioPpsSource; compiled against gpiod.h, NOT linked to it
-#   georef_hal       everything: streams, serial, kernel PPS; links libserialport and libgpiod
+#   georef_hal       everything: streams (serial, fd, TCP, UDP), kernel PPS; links libserialport
+#                    and libgpiod
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(libserialport REQUIRED IMPORTED_TARGET GLOBAL libserialport)
 pkg_check_modules(libgpiod REQUIRED IMPORTED_TARGET GLOBAL libgpiod)
@@ -35,7 +36,8 @@ target_link_libraries(georef_hal_gpio PUBLIC georef_hal_base)
 georef_warnings(georef_hal_gpio)
 
 add_library(georef_hal STATIC src/device_stream.cpp src/fd_stream.cpp src/serial_settings.cpp
-                              src/serial_stream.cpp src/pps_kernel.cpp)
+                              src/serial_stream.cpp src/tcp_stream.cpp src/udp_stream.cpp
+                              src/pps_kernel.cpp)
 add_library(georef::hal ALIAS georef_hal)
 # georef_hal_gpio before libgpiod: it is the one that needs it.
 target_link_libraries(georef_hal PUBLIC georef_hal_base georef_hal_gpio PkgConfig::libgpiod

@@ -32,6 +32,8 @@
 #include "georef/hal/gpio_edge.hpp"
 #include "georef/hal/pps.hpp"
 #include "georef/hal/serial_stream.hpp"
+#include "georef/hal/tcp_stream.hpp"
+#include "georef/hal/udp_stream.hpp"
 
 // Set by a build that counts heap allocations (georefd-alloc-count links such a counter): the
 // status line then reports the event loop thread's allocations since start-up, which must stay
@@ -108,7 +110,9 @@ struct Daemon::State final : core::EoSink {
   bool recording = false;
 
   std::unique_ptr<hal::ByteStream> receiver;
-  hal::DeviceStream* receiver_device = nullptr;  // the same object (for can_reopen)
+  hal::DeviceStream* receiver_device = nullptr;  // the same object (for can_reopen); serial, fd
+  hal::TcpStream* tcp_receiver = nullptr;        // the same object, kind = "tcp" (its counters)
+  hal::UdpStream* udp_receiver = nullptr;        // the same object, kind = "udp"
   hal::GpioEdgeSource camera_gpio;
   hal::GpioPpsSource pps_gpio;
   hal::KernelPpsSource pps_kernel;
@@ -337,7 +341,8 @@ struct Daemon::State final : core::EoSink {
         continue;
       }
       if (r.status == hal::ReadStatus::kEnd ||
-          (r.status == hal::ReadStatus::kDown && !receiver_device->can_reopen())) {
+          (r.status == hal::ReadStatus::kDown && receiver_device != nullptr &&
+           !receiver_device->can_reopen())) {  // network streams always reconnect
         input_ended = true;
       }
       // Nothing after a full line buffer: what came beyond it waits in the port's buffers until
@@ -501,6 +506,7 @@ struct Daemon::State final : core::EoSink {
         batching.line_buffer_refills);
     if (n < 0) return 0;
     std::size_t length = std::min(static_cast<std::size_t>(n), capacity - 1);
+    length = append_network_counts(out, length, capacity);
     if (tagging && length + 3 < capacity) {
       out[length++] = ';';
       out[length++] = ' ';
@@ -510,10 +516,52 @@ struct Daemon::State final : core::EoSink {
     return length;
   }
 
+  // The network port's own counters after the status line's: "; tcp: ..." or "; udp: ...".
+  std::size_t append_network_counts(char* out, std::size_t length, std::size_t capacity) const {
+    int m = 0;
+    if (tcp_receiver != nullptr) {
+      const hal::TcpCounters& t = tcp_receiver->tcp_counters();
+      m = std::snprintf(
+          out + length, capacity - length,
+          "; tcp: %s, %" PRIu64 " connects (%" PRIu64 " reconnects), %" PRIu64
+          " connect failures (%" PRIu64 " timed out), %" PRIu64 " drops (%" PRIu64 " silent)",
+          tcp_receiver->connected() ? "connected" : "not connected", t.connects, t.reconnects,
+          t.connect_failures, t.connect_timeouts, t.drops, t.silence_drops);
+    } else if (udp_receiver != nullptr) {
+      const hal::UdpCounters& u = udp_receiver->udp_counters();
+      m = std::snprintf(out + length, capacity - length,
+                        "; udp: %" PRIu64 " datagrams, %" PRIu64
+                        " dropped by the kernel (gaps), receive buffer %d bytes",
+                        u.datagrams, u.kernel_drops, udp_receiver->receive_buffer_bytes());
+    }
+    if (m > 0) length = std::min(length + static_cast<std::size_t>(m), capacity - 1);
+    return length;
+  }
+
   // --- start-up ----------------------------------------------------------------------------------
 
   bool open_receiver(std::string& error) {
-    if (config.port_kind == PortKind::kSerial) {
+    if (config.port_kind == PortKind::kTcp) {
+      hal::TcpOptions o;
+      o.silence_timeout_ns = config.silence_timeout_ns;
+      auto tcp = std::make_unique<hal::TcpStream>(o);
+      if (!tcp->open(config.port_path)) {
+        // A receiver that is not up yet (powered on with the aircraft) is connected to later.
+        std::fprintf(stderr, "georefd: %s (retrying)\n", tcp->last_error().c_str());
+      }
+      tcp_receiver = tcp.get();
+      receiver = std::move(tcp);
+    } else if (config.port_kind == PortKind::kUdp) {
+      hal::UdpOptions o;
+      o.receive_buffer_bytes = config.udp_receive_buffer_bytes;
+      auto udp = std::make_unique<hal::UdpStream>(o);
+      if (!udp->open(config.port_path)) {
+        // An address not configured yet (the interface comes up late) is bound later.
+        std::fprintf(stderr, "georefd: %s (retrying)\n", udp->last_error().c_str());
+      }
+      udp_receiver = udp.get();
+      receiver = std::move(udp);
+    } else if (config.port_kind == PortKind::kSerial) {
       hal::SerialOptions o;
       o.settings = config.serial;
       auto serial = std::make_unique<hal::SerialStream>(o);

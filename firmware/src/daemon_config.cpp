@@ -12,6 +12,7 @@
 #include <toml++/toml.h>
 
 #include "georef/firmware/calibration_file.hpp"
+#include "georef/hal/tcp_stream.hpp"
 
 namespace georef::firmware {
 namespace {
@@ -205,15 +206,52 @@ std::int64_t ms_to_ns(double ms) {
   return std::llround(ms * 1e6);
 }
 
+// The path, and the keys of the network kinds, which are errors with any other kind (a key
+// that would be ignored is never silently accepted).
+void read_receiver_path(const Reader& r, const toml::table* t, DaemonConfig& c) {
+  const bool tcp = c.port_kind == PortKind::kTcp;
+  const bool udp = c.port_kind == PortKind::kUdp;
+  const char* expected = tcp   ? "\"host:port\" (e.g. \"192.168.2.3:3001\" or \"[fe80::1]:3001\")"
+                         : udp ? "\"[bind_address]:port\" (e.g. \":5600\" for every interface)"
+                               : "the receiver's device (e.g. \"/dev/ttyUSB0\") or a pty/FIFO path";
+  c.port_path = r.required_text(t, "receiver", "path", expected);
+  if (tcp || udp) {
+    hal::HostPort where;
+    std::string why;
+    if (!hal::split_host_port(c.port_path, udp, where, why)) {
+      r.fail(r.node(t, "path"), "receiver.path",
+             why + " for kind = \"" + (tcp ? "tcp" : "udp") + "\", not \"" + c.port_path + "\"");
+    }
+  }
+  if (r.has(t, "silence_timeout_ms") && !tcp) {
+    r.fail(r.node(t, "silence_timeout_ms"), "receiver.silence_timeout_ms",
+           "kind = \"tcp\" (the key applies to TCP receivers only)");
+  }
+  if (r.has(t, "udp_receive_buffer_bytes") && !udp) {
+    r.fail(r.node(t, "udp_receive_buffer_bytes"), "receiver.udp_receive_buffer_bytes",
+           "kind = \"udp\" (the key applies to UDP receivers only)");
+  }
+  const double silence_ms =
+      r.number(t, "receiver", "silence_timeout_ms",
+               static_cast<double>(kDefaultSilenceTimeoutNs) / 1e6, 0.0, 600000.0);
+  if (silence_ms > 0.0 && silence_ms < 100.0) {
+    r.fail(r.node(t, "silence_timeout_ms"), "receiver.silence_timeout_ms",
+           "0 (off) or a number in [100, 600000]");
+  }
+  c.silence_timeout_ns = ms_to_ns(silence_ms);
+  c.udp_receive_buffer_bytes = static_cast<int>(
+      r.integer(t, "receiver", "udp_receive_buffer_bytes", 0, 0, 64 * 1024 * 1024));
+}
+
 const toml::table* read_receiver(const Reader& r, DaemonConfig& c) {
   const toml::table* t =
       r.section("receiver", {"path", "kind", "protocol", "baud", "data_bits", "parity", "stop_bits",
-                             "flow_control", "read_batch_ms"});
+                             "flow_control", "read_batch_ms", "silence_timeout_ms",
+                             "udp_receive_buffer_bytes"});
   if (t == nullptr) throw Failure{c.source_path + ": [receiver]: missing; expected the section"};
-  c.port_path = r.required_text(t, "receiver", "path",
-                                "the receiver's device (e.g. \"/dev/ttyUSB0\") or a pty/FIFO path");
   c.port_kind =
-      r.choice(t, "receiver", "kind", {"serial", "fd"}, 0) == 0 ? PortKind::kSerial : PortKind::kFd;
+      static_cast<PortKind>(r.choice(t, "receiver", "kind", {"serial", "fd", "tcp", "udp"}, 0));
+  read_receiver_path(r, t, c);
   const std::string protocol = r.text(t, "receiver", "protocol", "auto");
   if (!core::decode::parse_protocol_selection(protocol, c.pipeline.protocol)) {
     r.fail(r.node(t, "protocol"), "receiver.protocol",

@@ -206,6 +206,76 @@ TEST(DaemonConfig, ReadBatchDefaultRangeAndMarks) {
   EXPECT_TRUE(parse_daemon_config(marks, "g.toml").config);
 }
 
+// kind = "tcp" / "udp": the path is "host:port" / "[bind_address]:port", checked at the key;
+// each kind's own key is refused with the other kinds.
+TEST(DaemonConfig, NetworkReceivers) {
+  const ConfigResult t = parse_daemon_config(
+      edited("path = \"/dev/ttyS1\"", "path = \"192.168.2.3:3001\"\nkind = \"tcp\""), "g.toml");
+  ASSERT_TRUE(t.config) << t.error;
+  EXPECT_EQ(t.config->port_kind, PortKind::kTcp);
+  EXPECT_EQ(t.config->port_path, "192.168.2.3:3001");
+  EXPECT_EQ(t.config->silence_timeout_ns, kDefaultSilenceTimeoutNs);
+  const ConfigResult t6 = parse_daemon_config(
+      edited("path = \"/dev/ttyS1\"",
+             "path = \"[fe80::1]:3001\"\nkind = \"tcp\"\nsilence_timeout_ms = 5000"),
+      "g.toml");
+  ASSERT_TRUE(t6.config) << t6.error;
+  EXPECT_EQ(t6.config->silence_timeout_ns, 5'000'000'000);
+  const ConfigResult off =
+      parse_daemon_config(edited("path = \"/dev/ttyS1\"",
+                                 "path = \"pos:5602\"\nkind = \"tcp\"\nsilence_timeout_ms = 0"),
+                          "g.toml");
+  ASSERT_TRUE(off.config) << off.error;
+  EXPECT_EQ(off.config->silence_timeout_ns, 0);
+  const ConfigResult u = parse_daemon_config(
+      edited("path = \"/dev/ttyS1\"",
+             "path = \":5600\"\nkind = \"udp\"\nudp_receive_buffer_bytes = 1048576"),
+      "g.toml");
+  ASSERT_TRUE(u.config) << u.error;
+  EXPECT_EQ(u.config->port_kind, PortKind::kUdp);
+  EXPECT_EQ(u.config->port_path, ":5600");
+  EXPECT_EQ(u.config->udp_receive_buffer_bytes, 1'048'576);
+
+  const BadCase cases[] = {
+      {"path = \"/dev/ttyS1\"", "path = \"192.168.2.3\"\nkind = \"tcp\"",
+       "georefd.toml:2:8: receiver.path: expected \"host:port\" (no ':port') for kind = \"tcp\", "
+       "not \"192.168.2.3\""},
+      {"path = \"/dev/ttyS1\"", "path = \":3001\"\nkind = \"tcp\"",
+       "georefd.toml:2:8: receiver.path: expected \"host:port\" (the host is missing)"},
+      {"path = \"/dev/ttyS1\"", "path = \"pos:99999\"\nkind = \"tcp\"",
+       "georefd.toml:2:8: receiver.path: expected a port in [1, 65535] after the ':', not "
+       "\"99999\""},
+      {"path = \"/dev/ttyS1\"", "path = \"fe80::1:3001\"\nkind = \"tcp\"",
+       "receiver.path: expected an IPv6 address in brackets"},
+      {"path = \"/dev/ttyS1\"", "path = \"5600\"\nkind = \"udp\"",
+       "georefd.toml:2:8: receiver.path: expected \"host:port\" (no ':port') for kind = \"udp\""},
+      {"path = \"/dev/ttyS1\"", "path = \"/dev/ttyS1\"\nkind = \"ethernet\"",
+       "georefd.toml:3:8: receiver.kind: expected one of serial, fd, tcp, udp, not \"ethernet\""},
+      {"path = \"/dev/ttyS1\"", "path = \"pos:3001\"\nkind = \"tcp\"\nsilence_timeout_ms = 50",
+       "georefd.toml:4:22: receiver.silence_timeout_ms: expected 0 (off) or a number in [100, "
+       "600000]"},
+      {"path = \"/dev/ttyS1\"", "path = \"pos:3001\"\nkind = \"tcp\"\nsilence_timeout_ms = \"2s\"",
+       "georefd.toml:4:22: receiver.silence_timeout_ms: expected a number in [0, 600000]"},
+      {"path = \"/dev/ttyS1\"", "path = \"/dev/ttyS1\"\nsilence_timeout_ms = 2000",
+       "georefd.toml:3:22: receiver.silence_timeout_ms: expected kind = \"tcp\" (the key applies "
+       "to "
+       "TCP receivers only)"},
+      {"path = \"/dev/ttyS1\"", "path = \"pos:3001\"\nkind = \"tcp\"\nudp_receive_buffer_bytes = 1",
+       "georefd.toml:4:28: receiver.udp_receive_buffer_bytes: expected kind = \"udp\""},
+      {"path = \"/dev/ttyS1\"", "path = \":5600\"\nkind = \"udp\"\nudp_receive_buffer_bytes = -1",
+       "georefd.toml:4:28: receiver.udp_receive_buffer_bytes: expected an integer in [0, "
+       "67108864], "
+       "not -1"},
+  };
+  for (const BadCase& c : cases) {
+    const ConfigResult r = parse_daemon_config(edited(c.from, c.to), "georefd.toml");
+    EXPECT_FALSE(r.config) << c.to;
+    EXPECT_NE(r.error.find(c.expected_error), std::string::npos)
+        << "edit '" << c.to << "' gave: " << r.error;
+    EXPECT_EQ(r.error.find('\n'), std::string::npos) << "one line: " << r.error;
+  }
+}
+
 TEST(DaemonConfig, MissingSectionsAndFiles) {
   EXPECT_NE(parse_daemon_config("[camera]\nsource = \"marks\"\n", "a.toml")
                 .error.find("a.toml: [receiver]: missing"),

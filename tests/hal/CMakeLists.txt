@@ -14,6 +14,13 @@ endfunction()
 georef_hal_test(test_hal_streams test_backoff.cpp test_fd_stream.cpp test_pty_playback.cpp)
 target_link_libraries(test_hal_streams PRIVATE georef_hal GTest::gtest GTest::gtest_main)
 
+# TCP and UDP streams on loopback with the real captures (pcap/pcapng read by the tools' reader).
+if(TARGET georef_tools_common)
+  georef_hal_test(test_hal_network test_network_streams.cpp)
+  target_link_libraries(test_hal_network PRIVATE georef_hal georef_tools_common GTest::gtest
+                                                 GTest::gtest_main)
+endif()
+
 # libserialport against this machine: enumeration and its refusals.
 georef_hal_test(test_hal_serial test_serial.cpp)
 target_link_libraries(test_hal_serial PRIVATE georef_hal GTest::gtest GTest::gtest_main)

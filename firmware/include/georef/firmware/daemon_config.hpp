@@ -19,6 +19,8 @@ namespace georef::firmware {
 enum class PortKind : std::uint8_t {
   kSerial,  ///< a UART or USB serial adapter, through libserialport
   kFd,      ///< a pty, FIFO or file (tests, socat, stream players): plain reads, reopened by path
+  kTcp,     ///< a TCP client connection to "host:port" (NovAtel ICOM, Applanix real-time port)
+  kUdp,     ///< a UDP listener on "[bind_address]:port" (Applanix display port broadcast)
 };
 
 /// Where an edge input comes from.
@@ -65,6 +67,8 @@ struct ImagesConfig {
 /// The default of [receiver] read_batch_ms (docs/performance.md, "georefd": what it saves; 200 ms
 /// rather than 100 since a drain reads on past a full tty line buffer).
 inline constexpr std::int64_t kDefaultReadBatchNs = 200'000'000;
+/// The default of [receiver] silence_timeout_ms (kind = "tcp"): 2 s, ten 5 Hz epochs.
+inline constexpr std::int64_t kDefaultSilenceTimeoutNs = 2'000'000'000;
 
 struct DaemonConfig {
   std::string source_path;       ///< the configuration file (for messages and the recording)
@@ -72,6 +76,7 @@ struct DaemonConfig {
   std::string calibration_text;  ///< the calibration file's content (recorded too), if any
 
   // [receiver]
+  /// A device or file path; "host:port" for kTcp, "[bind_address]:port" for kUdp.
   std::string port_path;
   PortKind port_kind = PortKind::kSerial;
   hal::SerialSettings serial;
@@ -80,6 +85,12 @@ struct DaemonConfig {
   /// reads stay prompt until its EO is written (docs/georefd.md). 0: always prompt. Always 0
   /// with camera.source = "marks" (the events are in the stream itself).
   std::int64_t read_batch_ns = kDefaultReadBatchNs;
+  /// kind = "tcp": silence_timeout_ms. No byte on an open connection for this long drops it and
+  /// reconnects (also the connect timeout). ns, [100 ms, 600 s]; 0: no check (keepalive only).
+  std::int64_t silence_timeout_ns = kDefaultSilenceTimeoutNs;
+  /// kind = "udp": udp_receive_buffer_bytes, the SO_RCVBUF asked for. Bytes, [0, 64 MiB]; 0: the
+  /// kernel's default (net.core.rmem_default).
+  int udp_receive_buffer_bytes = 0;
 
   // [camera], [pps], [navigation], [frame], [calibration]: everything the pipeline needs.
   PipelineConfig pipeline;

@@ -1,7 +1,7 @@
 // The byte-stream interface every receiver input goes through: serial port, pty, pipe, FIFO,
-// file or stdin. Reads never block; the caller polls poll_fd() in its one event loop and calls
-// read() when it is readable, and maintain() on every loop turn so that a device that went away
-// is reopened on schedule.
+// file, stdin, TCP connection or UDP socket. Reads never block; the caller polls poll_fd() in its
+// one event loop and calls read() when it is readable, and maintain() on every loop turn so that a
+// device that went away is reopened on schedule.
 #pragma once
 
 #include <georef/hal/clock.hpp>
@@ -41,6 +41,11 @@ struct StreamCounters {
   std::uint64_t hangups = 0;          ///< the device went away while open
   std::uint64_t reopen_attempts = 0;  ///< open attempts made by maintain()
   std::uint64_t reopens = 0;          ///< of those, the successful ones
+  /// Units of input the source knows were lost before they reached read(): a gap in the byte
+  /// stream. UDP: datagrams the kernel dropped (receive buffer full; SO_RXQ_OVFL), counted when
+  /// the next datagram is read. 0 for sources that cannot tell (serial, fd, TCP: a TCP drop is a
+  /// hang-up, its lost bytes unknown).
+  std::uint64_t input_drops = 0;
 };
 
 class ByteStream {
