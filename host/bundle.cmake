@@ -13,14 +13,16 @@ add_library(georef_host_bundle STATIC
   ${CMAKE_CURRENT_SOURCE_DIR}/src/bundle/forward_intersection.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/bundle/diagnostics.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/bundle/reduced_system.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/bundle/subtree_split.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/bundle/solver.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/bundle/solver_setup.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/bundle/solver_linearize.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/bundle/solver_iteration.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/bundle/solver_results.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/bundle/solver_covariance.cpp)
+find_package(Threads REQUIRED)
 target_link_libraries(georef_host_bundle PUBLIC georef_host_model Eigen3::Eigen
-                      PRIVATE ${GEOREF_CHOLMOD_LIBRARY} ${GEOREF_AMD_LIBRARY}
+                      PRIVATE Threads::Threads ${GEOREF_CHOLMOD_LIBRARY} ${GEOREF_AMD_LIBRARY}
                               ${GEOREF_SUITESPARSECONFIG_LIBRARY})
 target_include_directories(georef_host_bundle SYSTEM PRIVATE ${GEOREF_CHOLMOD_INCLUDE_DIR})
 georef_warnings(georef_host_bundle)

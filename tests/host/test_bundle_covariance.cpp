@@ -344,3 +344,39 @@ TEST(BundleCovariance, OpkJacobianOfTheRotationVector) {
   EXPECT_NEAR(e.sigma_phi_mgon, 3.0, 1e-6);
   EXPECT_NEAR(e.sigma_kappa_mgon, 4.0, 1e-6);
 }
+
+// The selected inversion overwrites the factor unless the factor is kept (keep_factor): the same
+// arithmetic either way, so the covariances are the same to the bit; a kept factor still answers
+// pose functionals afterwards (its inverse's own storage freed).
+TEST(BundleCovariance, InPlaceSelectedInversionGivesTheSameCovariances) {
+  gt::BlockSpec spec;
+  spec.strips = 4;
+  spec.images_per_strip = 9;
+  spec.point_spacing_m = 300.0;
+  spec.image_noise = true;
+  spec.seed = 11;
+  const gt::Block b = gt::make_block(spec);
+  const gb::Problem problem = gt::to_problem(b, b.truth_poses);
+  gb::Options in_place;
+  in_place.keep_factor = false;
+  gb::Options kept = in_place;
+  kept.keep_factor = true;
+  const gb::Solution a = gb::solve(problem, in_place);
+  const gb::Solution c = gb::solve(problem, kept);
+  ASSERT_EQ(a.termination, gb::Termination::kConverged) << a.message;
+  ASSERT_EQ(c.termination, gb::Termination::kConverged) << c.message;
+  EXPECT_FALSE(a.pose_functional_covariance);
+  ASSERT_TRUE(c.pose_functional_covariance);
+  ASSERT_EQ(a.cov_pose.size(), c.cov_pose.size());
+  for (std::size_t i = 0; i < a.cov_pose.size(); ++i) {
+    EXPECT_EQ(a.cov_pose[i], c.cov_pose[i]) << "image " << i;
+  }
+  ASSERT_EQ(a.cov_point_L_m2.size(), c.cov_point_L_m2.size());
+  for (std::size_t j = 0; j < a.cov_point_L_m2.size(); ++j) {
+    EXPECT_EQ(a.cov_point_L_m2[j], c.cov_point_L_m2[j]) << "point " << j;
+  }
+  // The kept factor: image 0's pose block through solves equals the selected inverse's.
+  const std::vector<gb::Matrix6d> q = c.pose_functional_covariance->blocks({{0, 0}});
+  ASSERT_EQ(q.size(), 1u);
+  EXPECT_LT((q[0] - c.cov_pose[0]).norm(), 1e-9 * c.cov_pose[0].norm());
+}

@@ -14,6 +14,7 @@
 #include "georef/host/calibration/at.hpp"
 #include "georef/host/calibration/data_snooping.hpp"
 #include "georef/host/calibration/gross_errors.hpp"
+#include "georef/host/calibration/methods.hpp"
 #include "georef/host/calibration/report.hpp"
 #include "georef/host/project/atomic_write.hpp"
 
@@ -100,18 +101,11 @@ int run_at_command(const AtCommandOptions& o) {
     }
     hc::AtOptions at_options;
     at_options.nominal_mount = nominal;
-    host::bundle::Options solver;
+    // No point covariances: eo.csv has the EO's sigmas; only data snooping uses the points' (and
+    // asks for them itself).
+    host::bundle::Options solver = hc::without_point_covariance();
     // With --snoop one line per AT run (below) instead of one per Gauss-Newton step.
-    if (!o.quiet && !o.snoop) {
-      solver.on_iteration = [](const host::bundle::IterationInfo& it) {
-        std::printf(
-            "  iteration %2d: cost %.6g (%+.2e), max update %.3g m, %.3g mgon, lambda %g%s, "
-            "%.3f s\n",
-            it.iteration, it.cost, it.cost_change_rel, it.max_position_update_m,
-            core::rad_to_mgon(it.max_angle_update_rad), it.lambda, it.accepted ? "" : " (rejected)",
-            it.seconds);
-      };
-    }
+    if (!o.quiet && !o.snoop) solver.on_iteration = iteration_progress(me, t0);
     hc::SnoopingOptions snooping;
     snooping.critical_w =
         o.snoop_alpha_given ? hc::critical_w_of_alpha(o.snoop_alpha) : o.snoop_critical;
@@ -120,12 +114,14 @@ int run_at_command(const AtCommandOptions& o) {
     snooping.local_maxima_after = o.snoop_local_maxima_after;
     const auto progress = [&](const hc::SnoopingIteration& it) {
       if (o.quiet) return;
-      std::printf(
-          "  snooping %2d: sigma0 %.3f um, %zu tested, %zu untestable, %zu w > %.2f, max w "
-          "%.2f (%s), %zu rejected, %.3f s\n",
-          it.iteration, it.sigma0_um, it.tested, it.untestable, it.above_critical,
-          snooping.critical_w, it.max_abs_w, it.worst.c_str(), it.rejected, it.seconds);
-      std::fflush(stdout);  // a large block's rounds take seconds: show them as they come
+      std::fprintf(
+          stderr,
+          "%s: snooping %2d: sigma0 %.3f um, %zu tested, %zu untestable, %zu w > %.2f, max w "
+          "%.2f (%s), %zu rejected, %.3f s (elapsed %.1f s)\n",
+          me, it.iteration, it.sigma0_um, it.tested, it.untestable, it.above_critical,
+          snooping.critical_w, it.max_abs_w, it.worst.c_str(), it.rejected, it.seconds,
+          seconds(t0, CommandClock::now()));
+      std::fflush(stderr);  // a large block's rounds take seconds: show them as they come
     };
     // Gross errors out first (docs/calibration.md, "Gross errors"): named on stderr, left out.
     hc::GrossErrorOptions gross;

@@ -328,15 +328,7 @@ int run_calibrate(const CalibrateOptions& given) {
     for (const std::string& w : model_warnings) {
       print_warning(me, w);
     }
-    if (!o.quiet) {
-      mo.solver.on_iteration = [](const host::bundle::IterationInfo& it) {
-        std::printf(
-            "  iteration %2d: cost %.6g (%+.2e), max update %.3g m, %.3g mgon, lambda %g%s\n",
-            it.iteration, it.cost, it.cost_change_rel, it.max_position_update_m,
-            core::rad_to_mgon(it.max_angle_update_rad), it.lambda,
-            it.accepted ? "" : " (rejected)");
-      };
-    }
+    if (!o.quiet) mo.solver.on_iteration = iteration_progress(me, t0);
     if (!o.quiet) {
       // The estimate's profile of the correlation times (minutes on large blocks): on stderr,
       // with its elapsed time, so that stdout keeps the results.
@@ -361,6 +353,7 @@ int run_calibrate(const CalibrateOptions& given) {
       print_warning(me, hc::describe(e));
     }
     hc::MethodCache cache;
+    cache.release_at_after_start = true;  // one method: its AT goes once the start is known
     if (screened.clean_at)
       cache.at = std::make_shared<const hc::AtResult>(std::move(*screened.clean_at));
     const hp::Project full = hc::without_gross_errors(sp.full, screened.removed);

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <exception>
 
+#include "georef/core/units.hpp"
 #include "georef/host/calibration/report.hpp"
 #include "georef/host/project/project.hpp"
 
@@ -57,6 +58,19 @@ void print_evaluation_tail(const hp::Calibration& calibration, const hc::Evaluat
               evaluation.checkpoints.size(), evaluation.sigma0_um, evaluation_seconds);
   std::printf("%s", hc::format_summary_table(evaluation.summary).c_str());
   print_written(out);
+}
+
+std::function<void(const host::bundle::IterationInfo&)> iteration_progress(
+    const char* me, CommandClock::time_point t0) {
+  return [me, t0](const host::bundle::IterationInfo& it) {
+    std::fprintf(stderr,
+                 "%s: iteration %2d: cost %.6g (%+.2e), max update %.3g m, %.3g mgon, lambda %g%s; "
+                 "%.3f s (elapsed %.1f s)\n",
+                 me, it.iteration, it.cost, it.cost_change_rel, it.max_position_update_m,
+                 core::rad_to_mgon(it.max_angle_update_rad), it.lambda,
+                 it.accepted ? "" : " (rejected)", it.seconds, seconds(t0, CommandClock::now()));
+    std::fflush(stderr);
+  };
 }
 
 }  // namespace georef::tools

@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 
+#include "georef/host/bundle/solver.hpp"
 #include "georef/host/calibration/evaluate.hpp"
 #include "georef/host/project/results.hpp"
 
@@ -33,6 +34,12 @@ int run_or_exit(const char* me, const bool& selection_error, const std::function
 
 /// Seconds from `from` to `to`.
 double seconds(CommandClock::time_point from, CommandClock::time_point to);
+
+/// The progress line of each adjustment iteration, on stderr (stdout keeps the results), with
+/// the time since `t0` (the command's start): "ME: iteration 3: cost ..., 12.3 s". Commands
+/// install it unless -q.
+std::function<void(const host::bundle::IterationInfo&)> iteration_progress(
+    const char* me, CommandClock::time_point t0);
 
 /// "-> OUT": the output folder written, the last line of a command that succeeded.
 void print_written(const std::string& out);

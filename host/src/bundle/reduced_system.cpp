@@ -1,5 +1,7 @@
 #include "reduced_system.hpp"
 
+#include "subtree_split.hpp"
+
 #include <amd.h>
 #include <cholmod.h>
 
@@ -8,6 +10,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -193,7 +196,8 @@ struct ReducedCameraSystem::Impl {
   std::vector<double> scale;   // S_scaled = D S D, D = diag(scale)
   std::vector<int> iperm;      // original scalar index -> position in the factor
   std::vector<int> col_super;  // factor column -> supernode
-  std::vector<double> Z;       // selected inverse, in L's supernodal layout
+  std::vector<double> Z;       // selected inverse, in L's supernodal layout (own storage)
+  const double* z = nullptr;   // the selected inverse: Z's data, or L->x when computed in place
   // Slot t = (i, k) of S lands in A's block column slot_col[t] (a permuted block index); in
   // column c of that block column its 6 rows start slot_off[t] entries after the diagonal
   // block's 6 - c (unused for a diagonal slot). slot_transposed[t]: stored as block (k, i), the
@@ -208,10 +212,28 @@ struct ReducedCameraSystem::Impl {
   std::vector<int> lpos;  // descendant -> its first row not yet used in updates
   std::vector<int> rel;   // update rows -> positions in the target supernode
   std::vector<double> C;  // one update
-  std::vector<double> work_zrr, work_y, work_zrd;  // of the selected inversion
-  double flops = 0.0;                              // of the chosen ordering's factorisation
+  double flops = 0.0;     // of the chosen ordering's factorisation
+  /// The tree's split for two workers (subtree_split.hpp), computed with the symbolic factor.
+  SubtreeSplit split;
+  /// A worker's scratch: factor row -> position in its current supernode, update rows ->
+  /// positions in the target, one update.
+  struct FactorWorkspace {
+    std::vector<int>& map;
+    std::vector<int>& rel;
+    std::vector<double>& C;
+  };
+  struct SecondWorkspace {
+    std::vector<int> map, rel;
+    std::vector<double> C;
+  } second_storage;
+  FactorWorkspace second_work{second_storage.map, second_storage.rel, second_storage.C};
+  std::vector<int> second_head;  // the second worker's lists (supernode -> first descendant)
   /// L = chol(A) into L's supernodal layout; the factor column of a non-positive pivot, or -1.
   long numeric_factorize();
+  /// Assembles supernode s from A and its descendants' updates (lists in head_of), factorises it
+  /// and links it into the list of the next supernode it updates. The column of a non-positive
+  /// pivot, or -1.
+  long factor_supernode(int s, FactorWorkspace& w, int* head_of);
   /// A's pattern and the slots' places in it, from the blocks' positions in the ordering.
   void set_permuted_lower(const BlockPattern& s, const std::vector<int>& pos, std::size_t nnz);
   /// L's values (written by numeric_factorize) and the factorisation's workspace.
@@ -238,11 +260,10 @@ struct ReducedCameraSystem::Impl {
 // Supernode s is assembled from A's columns, updated by every earlier supernode d with rows in
 // s's columns (d is kept in the list head[s] until then, lpos[d] its first such row), then
 // factorised: L_D = chol(A_D), L_R = A_R L_D^-T.
-long ReducedCameraSystem::Impl::numeric_factorize() {
+long ReducedCameraSystem::Impl::factor_supernode(int s, FactorWorkspace& w, int* head_of) {
   using MatrixXdC = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
   using Block = Eigen::Map<MatrixXdC>;
   cholmod_factor& F = *L;
-  const auto nsuper = static_cast<int>(F.nsuper);
   const auto* super = static_cast<const int*>(F.super);
   const auto* pi = static_cast<const int*>(F.pi);
   const auto* px = static_cast<const int*>(F.px);
@@ -251,68 +272,122 @@ long ReducedCameraSystem::Impl::numeric_factorize() {
   const auto* Ap = static_cast<const int*>(A->p);
   const auto* Ai = static_cast<const int*>(A->i);
   const auto* Ax = static_cast<const double*>(A->x);
+  const int k1 = super[s], k2 = super[s + 1], nscol = k2 - k1;
+  const int nsrow = pi[s + 1] - pi[s];
+  const int* rows = Ls + pi[s];
+  double* Lsx = Lx + px[s];
+  for (int q = 0; q < nsrow; ++q) w.map[rows[q]] = q;
+  std::fill(Lsx, Lsx + static_cast<std::ptrdiff_t>(nsrow) * nscol, 0.0);
+  for (int j = k1; j < k2; ++j) {
+    double* col = Lsx + static_cast<std::ptrdiff_t>(j - k1) * nsrow;
+    for (int p = Ap[j]; p < Ap[j + 1]; ++p) col[w.map[Ai[p]]] = Ax[p];
+  }
+  int d = head_of[s];
+  head_of[s] = -1;
+  while (d >= 0) {
+    const int dnext = next[d];
+    const int ndcol = super[d + 1] - super[d];
+    const int ndrow = pi[d + 1] - pi[d];
+    const int* drows = Ls + pi[d];
+    const int p1 = lpos[d];
+    int p2 = p1;
+    while (p2 < ndrow && drows[p2] < k2) ++p2;
+    const int ndrow1 = p2 - p1, ndrow2 = ndrow - p1;
+    // C = L_d(p1:, :) L_d(p1:p2, :)^T, ndrow2 x ndrow1; only its lower trapezoid is used.
+    const Eigen::Map<const MatrixXdC, 0, Eigen::OuterStride<>> Ld(Lx + px[d] + p1, ndrow2, ndcol,
+                                                                  Eigen::OuterStride<>(ndrow));
+    const auto c_size = static_cast<std::size_t>(ndrow2) * static_cast<std::size_t>(ndrow1);
+    if (w.C.size() < c_size) w.C.resize(c_size);
+    Block Cm(w.C.data(), ndrow2, ndrow1);
+    Cm.topRows(ndrow1).triangularView<Eigen::Lower>() =
+        Ld.topRows(ndrow1) * Ld.topRows(ndrow1).transpose();
+    if (ndrow2 > ndrow1) {
+      Cm.bottomRows(ndrow2 - ndrow1).noalias() =
+          Ld.bottomRows(ndrow2 - ndrow1) * Ld.topRows(ndrow1).transpose();
+    }
+    if (w.rel.size() < static_cast<std::size_t>(ndrow2)) w.rel.resize(ndrow2);
+    for (int i = 0; i < ndrow2; ++i) w.rel[i] = w.map[drows[p1 + i]];
+    for (int j = 0; j < ndrow1; ++j) {
+      double* col = Lsx + static_cast<std::ptrdiff_t>(drows[p1 + j] - k1) * nsrow;
+      const double* c = w.C.data() + static_cast<std::ptrdiff_t>(j) * ndrow2;
+      for (int i = j; i < ndrow2; ++i) col[w.rel[i]] -= c[i];
+    }
+    lpos[d] = p2;
+    if (p2 < ndrow) {
+      const int a = col_super[drows[p2]];
+      next[d] = head_of[a];
+      head_of[a] = d;
+    }
+    d = dnext;
+  }
+  Eigen::Map<MatrixXdC> Lsn(Lsx, nsrow, nscol);
+  auto LD = Lsn.topRows(nscol);
+  const Eigen::Index info = Eigen::internal::llt_inplace<double, Eigen::Lower>::blocked(LD);
+  if (info >= 0) return k1 + static_cast<long>(info);
+  if (nsrow > nscol) {
+    auto LR = Lsn.bottomRows(nsrow - nscol);
+    LD.triangularView<Eigen::Lower>().transpose().solveInPlace<Eigen::OnTheRight>(LR);
+    lpos[s] = nscol;
+    const int a = col_super[rows[nscol]];
+    next[s] = head_of[a];
+    head_of[a] = s;
+  }
+  return -1;
+}
+
+// The disjoint subtrees of `split` first, on two workers (a supernode is updated by its
+// descendants only: the subtrees need nothing from each other), then the top of the tree. A
+// subtree's supernode that updates the top is left in its worker's lists, which are then merged
+// into the top's. The merge orders a top supernode's updates differently from one worker's
+// run: its sums agree to rounding.
+long ReducedCameraSystem::Impl::numeric_factorize() {
+  cholmod_factor& F = *L;
+  const auto nsuper = static_cast<int>(F.nsuper);
   std::fill(head.begin(), head.end(), -1);
-  for (int s = 0; s < nsuper; ++s) {
-    const int k1 = super[s], k2 = super[s + 1], nscol = k2 - k1;
-    const int nsrow = pi[s + 1] - pi[s];
-    const int* rows = Ls + pi[s];
-    double* Lsx = Lx + px[s];
-    for (int q = 0; q < nsrow; ++q) map[rows[q]] = q;
-    std::fill(Lsx, Lsx + static_cast<std::ptrdiff_t>(nsrow) * nscol, 0.0);
-    for (int j = k1; j < k2; ++j) {
-      double* col = Lsx + static_cast<std::ptrdiff_t>(j - k1) * nsrow;
-      for (int p = Ap[j]; p < Ap[j + 1]; ++p) col[map[Ai[p]]] = Ax[p];
-    }
-    int d = head[s];
-    head[s] = -1;
-    while (d >= 0) {
-      const int dnext = next[d];
-      const int ndcol = super[d + 1] - super[d];
-      const int ndrow = pi[d + 1] - pi[d];
-      const int* drows = Ls + pi[d];
-      const int p1 = lpos[d];
-      int p2 = p1;
-      while (p2 < ndrow && drows[p2] < k2) ++p2;
-      const int ndrow1 = p2 - p1, ndrow2 = ndrow - p1;
-      // C = L_d(p1:, :) L_d(p1:p2, :)^T, ndrow2 x ndrow1; only its lower trapezoid is used.
-      const Eigen::Map<const MatrixXdC, 0, Eigen::OuterStride<>> Ld(Lx + px[d] + p1, ndrow2, ndcol,
-                                                                    Eigen::OuterStride<>(ndrow));
-      Block Cm(C.data(), ndrow2, ndrow1);
-      Cm.topRows(ndrow1).triangularView<Eigen::Lower>() =
-          Ld.topRows(ndrow1) * Ld.topRows(ndrow1).transpose();
-      if (ndrow2 > ndrow1) {
-        Cm.bottomRows(ndrow2 - ndrow1).noalias() =
-            Ld.bottomRows(ndrow2 - ndrow1) * Ld.topRows(ndrow1).transpose();
+  FactorWorkspace main{map, rel, C};
+  long minor = -1;
+  if (split.subtrees.size() >= 2) {
+    second_head.assign(static_cast<std::size_t>(nsuper), -1);
+    long second_minor = -1;
+    const auto run = [&](const std::vector<std::pair<int, int>>& ranges, FactorWorkspace& w,
+                         int* head_of) {
+      for (const auto& [first, root] : ranges) {
+        for (int s = first; s <= root; ++s) {
+          const long bad = factor_supernode(s, w, head_of);
+          if (bad >= 0) return bad;
+        }
       }
-      for (int i = 0; i < ndrow2; ++i) rel[i] = map[drows[p1 + i]];
-      for (int j = 0; j < ndrow1; ++j) {
-        double* col = Lsx + static_cast<std::ptrdiff_t>(drows[p1 + j] - k1) * nsrow;
-        const double* c = C.data() + static_cast<std::ptrdiff_t>(j) * ndrow2;
-        for (int i = j; i < ndrow2; ++i) col[rel[i]] -= c[i];
+      return -1L;
+    };
+    std::thread helper([&] {
+      second_work.map.assign(map.size(), -1);
+      second_minor = run(split.subtrees[1], second_work, second_head.data());
+    });
+    minor = run(split.subtrees[0], main, head.data());
+    helper.join();
+    // The lowest failing column, as one worker going up the supernodes would have found first.
+    if (second_minor >= 0 && (minor < 0 || second_minor < minor)) minor = second_minor;
+    if (minor < 0) {
+      for (int t = 0; t < nsuper; ++t) {
+        for (int d = second_head[t]; d >= 0;) {
+          const int dnext = next[d];
+          next[d] = head[t];
+          head[t] = d;
+          d = dnext;
+        }
       }
-      lpos[d] = p2;
-      if (p2 < ndrow) {
-        const int a = col_super[drows[p2]];
-        next[d] = head[a];
-        head[a] = d;
-      }
-      d = dnext;
     }
-    Eigen::Map<MatrixXdC> Lsn(Lsx, nsrow, nscol);
-    auto LD = Lsn.topRows(nscol);
-    const Eigen::Index info = Eigen::internal::llt_inplace<double, Eigen::Lower>::blocked(LD);
-    if (info >= 0) {
-      F.minor = static_cast<std::size_t>(k1 + info);
-      return k1 + static_cast<long>(info);
+  }
+  if (minor < 0) {
+    // The top in ascending order (split.top is descending): descendants before ancestors.
+    for (auto it = split.top.rbegin(); it != split.top.rend(); ++it) {
+      minor = factor_supernode(*it, main, head.data());
+      if (minor >= 0) break;
     }
-    if (nsrow > nscol) {
-      auto LR = Lsn.bottomRows(nsrow - nscol);
-      LD.triangularView<Eigen::Lower>().transpose().solveInPlace<Eigen::OnTheRight>(LR);
-      lpos[s] = nscol;
-      const int a = col_super[rows[nscol]];
-      next[s] = head[a];
-      head[a] = s;
-    }
+  }
+  if (minor >= 0) {
+    F.minor = static_cast<std::size_t>(minor);
+    return minor;
   }
   F.minor = F.n;
   return -1;
@@ -323,6 +398,9 @@ ReducedCameraSystem::~ReducedCameraSystem() = default;
 
 void ReducedCameraSystem::set_pattern(std::vector<std::vector<std::uint32_t>> rows_of_column) {
   Impl& m = *impl_;
+  m.z = nullptr;  // a new factor layout: no selected inverse any more
+  std::vector<double>().swap(m.Z);
+  factor_overwritten_ = false;
   n_ = rows_of_column.size();
   col_start_.assign(n_ + 1, 0);
   for (std::size_t k = 0; k < n_; ++k) col_start_[k + 1] = col_start_[k] + rows_of_column[k].size();
@@ -419,6 +497,24 @@ void ReducedCameraSystem::Impl::allocate_factor_values() {
     for (int j = super[sn]; j < super[sn + 1]; ++j)
       col_super[static_cast<std::size_t>(j)] = static_cast<int>(sn);
   }
+  // The supernodal tree (a supernode's parent holds its first row below the diagonal block)
+  // and its split for two workers, weighted by each supernode's flops (factorisation and
+  // selected inversion alike: its triangle, its rows times its columns, its updates).
+  {
+    const auto* pi = static_cast<const int*>(L->pi);
+    const auto* Ls = static_cast<const int*>(L->s);
+    std::vector<int> parent(nsuper, -1);
+    std::vector<double> work(nsuper, 0.0);
+    for (std::size_t sn = 0; sn < nsuper; ++sn) {
+      const int nc = super[sn + 1] - super[sn];
+      const int nsrow = pi[sn + 1] - pi[sn];
+      const double c = nc, r = nsrow - nc;
+      work[sn] = c * (c * c + r * c + r * r);
+      if (nsrow > nc) parent[sn] = col_super[static_cast<std::size_t>(Ls[pi[sn] + nc])];
+    }
+    const int workers = std::thread::hardware_concurrency() >= 2 ? 2 : 1;
+    split = split_subtrees(parent, work, workers);
+  }
   map.assign(n, -1);
   head.assign(nsuper, -1);
   next.assign(nsuper, -1);
@@ -480,6 +576,9 @@ long ReducedCameraSystem::factorize(const Eigen::VectorXd* reference_diagonal) {
     }
   }
   const int* Perm = static_cast<const int*>(m.L->Perm);
+  // The factorisation rewrites all of L->x: an inverse computed in place there is gone.
+  factor_overwritten_ = false;
+  if (m.z == m.L->x) m.z = nullptr;
   const long minor = m.numeric_factorize();
   if (minor >= 0) return Perm[minor] / 6;
   min_relative_pivot_ = std::numeric_limits<double>::infinity();
@@ -510,6 +609,9 @@ long ReducedCameraSystem::factorize(const Eigen::VectorXd* reference_diagonal) {
 
 Eigen::VectorXd ReducedCameraSystem::solve(const Eigen::VectorXd& rhs) {
   Impl& m = *impl_;
+  if (factor_overwritten_) {
+    throw std::logic_error("bundle: solve() after an in-place selected inversion");
+  }
   const std::size_t n = 6 * n_;
   cholmod_dense* b = cholmod_allocate_dense(n, 1, n, CHOLMOD_REAL, &m.common);
   auto* bx = static_cast<double*>(b->x);
@@ -529,7 +631,9 @@ Eigen::VectorXd ReducedCameraSystem::solve(const Eigen::VectorXd& rhs) {
 // Z_RR is in the pattern of later supernodes (the rows of s that fall into an ancestor s' are
 // rows of s' -- the property the supernodal factorisation itself relies on), so processing the
 // supernodes from last to first has it ready. The cost is of the order of the factorisation's.
-void ReducedCameraSystem::compute_selected_inverse() {
+// In place, supernode s's Z overwrites its L once L_D and L_R are copied (LD, Y): the supernodes
+// after it, whose Z it reads, hold Z already, and nothing reads their L any more.
+void ReducedCameraSystem::compute_selected_inverse(bool keep_factor) {
   Impl& m = *impl_;
   const cholmod_factor& L = *m.L;
   const auto nsuper = static_cast<int>(L.nsuper);
@@ -538,42 +642,60 @@ void ReducedCameraSystem::compute_selected_inverse() {
   const auto* px = static_cast<const int*>(L.px);
   const auto* Ls = static_cast<const int*>(L.s);
   const auto* Lx = static_cast<const double*>(L.x);
-  // Every entry of Z is written below (each supernode's Z_DD and Z_RD).
-  m.Z.resize(L.xsize);
-  std::vector<int>& map = m.rel;  // size maxesize + 1 >= any supernode's nr
-  // Workspace for Z_RR, Y and Z_RD, allocated once (large supernodes' temporaries were each a
-  // fresh mmap and its page faults).
-  const auto max_nr = static_cast<std::size_t>(L.maxesize);
-  std::size_t max_nc = 0;
+  // The gather and inverse_block's search rely on CHOLMOD's sorted supernode rows.
   for (int s = 0; s < nsuper; ++s) {
-    max_nc = std::max(max_nc, static_cast<std::size_t>(super[s + 1] - super[s]));
+    const int* rows = Ls + pi[s];
+    if (!std::is_sorted(rows, rows + (pi[s + 1] - pi[s]))) {
+      throw std::logic_error("bundle: CHOLMOD supernode rows not sorted");
+    }
   }
-  m.work_zrr.resize(max_nr * max_nr);
-  m.work_y.resize(max_nr * max_nc);
-  m.work_zrd.resize(max_nr * max_nc);
+  // Every entry of Z is written below (each supernode's Z_DD and Z_RD).
+  double* z = nullptr;
+  if (keep_factor) {
+    m.Z.resize(L.xsize);
+    z = m.Z.data();
+  } else {
+    std::vector<double>().swap(m.Z);
+    z = static_cast<double*>(L.x);
+    factor_overwritten_ = true;
+  }
+  m.z = z;
+
   using MatrixXdC = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
-  for (int s = nsuper - 1; s >= 0; --s) {
+  // Workspace for Z_RR, Y and Z_RD, allocated once per worker (large supernodes' temporaries
+  // were each a fresh mmap and its page faults), sized for the supernodes it gets.
+  struct Workspace {
+    std::vector<double> zrr, y, zrd;
+    std::vector<int> map;
+    void fit(std::size_t nr, std::size_t nc) {
+      if (zrr.size() < nr * nr) zrr.resize(nr * nr);
+      if (y.size() < nr * nc) y.resize(nr * nc);
+      if (zrd.size() < nr * nc) zrd.resize(nr * nc);
+      if (map.size() < nr + 1) map.resize(nr + 1);
+    }
+  };
+  const auto fit_for = [&](Workspace& w, int s) {
+    const int nc = super[s + 1] - super[s];
+    w.fit(static_cast<std::size_t>(pi[s + 1] - pi[s] - nc), static_cast<std::size_t>(nc));
+  };
+  const auto invert = [&](int s, Workspace& w) {
     const int nc = super[s + 1] - super[s];
     const int nsrow = pi[s + 1] - pi[s];
     const int nr = nsrow - nc;
     const int* rows = Ls + pi[s];
-    // The gather and inverse_block's search rely on CHOLMOD's sorted supernode rows.
-    if (!std::is_sorted(rows, rows + nsrow)) {
-      throw std::logic_error("bundle: CHOLMOD supernode rows not sorted");
-    }
     const Eigen::Map<const MatrixXdC> Lsn(Lx + px[s], nsrow, nc);
-    Eigen::Map<MatrixXdC> Zs(m.Z.data() + px[s], nsrow, nc);
+    Eigen::Map<MatrixXdC> Zs(z + px[s], nsrow, nc);
     const MatrixXdC LD = Lsn.topRows(nc);
     const MatrixXdC Linv = LD.triangularView<Eigen::Lower>().solve(MatrixXdC::Identity(nc, nc));
     MatrixXdC ZDD = Linv.transpose() * Linv;
     if (nr > 0) {
-      Eigen::Map<MatrixXdC> Y(m.work_y.data(), nr, nc);
+      Eigen::Map<MatrixXdC> Y(w.y.data(), nr, nc);
       Y = Lsn.bottomRows(nr);
       LD.triangularView<Eigen::Lower>().solveInPlace<Eigen::OnTheRight>(Y);
       // Gather the lower triangle of Z_RR (symmetric) from the supernodes holding R's columns:
       // the rows R[b..] are rows of the supernode sp holding column R[b] (and sorted, like sp's
       // rows), so their positions there are found once for all of R's columns in sp.
-      Eigen::Map<MatrixXdC> ZRR(m.work_zrr.data(), nr, nr);
+      Eigen::Map<MatrixXdC> ZRR(w.zrr.data(), nr, nr);
       const int* R = rows + nc;
       int b = 0;
       while (b < nr) {
@@ -584,29 +706,57 @@ void ReducedCameraSystem::compute_selected_inverse() {
         int q = R[b] - k1;
         for (int a = b; a < nr; ++a) {
           q = static_cast<int>(std::lower_bound(rows_p + q, rows_p + nsrow_p, R[a]) - rows_p);
-          map[a] = q;
+          w.map[a] = q;
         }
-        const double* Zp = m.Z.data() + px[sp];
+        const double* Zp = z + px[sp];
         int e = b;
         while (e < nr && R[e] < k2) {
           const double* zcol = Zp + static_cast<std::ptrdiff_t>(R[e] - k1) * nsrow_p;
-          for (int a = e; a < nr; ++a) ZRR(a, e) = zcol[map[a]];
+          for (int a = e; a < nr; ++a) ZRR(a, e) = zcol[w.map[a]];
           ++e;
         }
         b = e;
       }
-      Eigen::Map<MatrixXdC> ZRD(m.work_zrd.data(), nr, nc);
+      Eigen::Map<MatrixXdC> ZRD(w.zrd.data(), nr, nc);
       ZRD.setZero();
       ZRD.noalias() -= ZRR.selfadjointView<Eigen::Lower>() * Y;
       ZDD.noalias() -= Y.transpose() * ZRD;
       Zs.bottomRows(nr) = ZRD;
     }
     Zs.topRows(nc) = 0.5 * (ZDD + ZDD.transpose());
-  }
+  };
+
+  // The top of the tree first, then its disjoint subtrees on two workers: a supernode reads the
+  // Z of its ancestors only, so the subtrees need nothing from each other. Each supernode's
+  // arithmetic is the same whichever worker does it: the result does not depend on the split.
+  const SubtreeSplit& split = m.split;
+  Workspace main;
+  for (const int s : split.top) fit_for(main, s);
+  for (const int s : split.top) invert(s, main);
+  const auto run_subtrees = [&](const std::vector<std::pair<int, int>>& ranges, Workspace& w) {
+    for (const auto& [first, root] : ranges) {
+      for (int s = first; s <= root; ++s) fit_for(w, s);
+    }
+    for (const auto& [first, root] : ranges) {
+      for (int s = root; s >= first; --s) invert(s, w);
+    }
+  };
+  if (split.subtrees.size() < 2) return;
+  Workspace second;
+  std::thread helper([&] { run_subtrees(split.subtrees[1], second); });
+  run_subtrees(split.subtrees[0], main);
+  helper.join();
+}
+
+void ReducedCameraSystem::release_selected_inverse() {
+  Impl& m = *impl_;
+  if (m.z == m.Z.data()) m.z = nullptr;
+  std::vector<double>().swap(m.Z);
 }
 
 Matrix6d ReducedCameraSystem::inverse_block(std::uint32_t i, std::uint32_t k) const {
   const Impl& m = *impl_;
+  if (m.z == nullptr) throw std::logic_error("bundle: inverse_block() without a selected inverse");
   const cholmod_factor& L = *m.L;
   const auto* super = static_cast<const int*>(L.super);
   const auto* pi = static_cast<const int*>(L.pi);
@@ -625,7 +775,7 @@ Matrix6d ReducedCameraSystem::inverse_block(std::uint32_t i, std::uint32_t k) co
       const int* last = Ls + pi[s] + nsrow;
       pos = static_cast<int>(std::lower_bound(first, last, a) - (Ls + pi[s]));
     }
-    return m.Z[px[s] + static_cast<std::size_t>(b - super[s]) * nsrow + pos];
+    return m.z[px[s] + static_cast<std::size_t>(b - super[s]) * nsrow + pos];
   };
   Matrix6d out;
   for (int c = 0; c < 6; ++c) {

@@ -45,8 +45,12 @@ class ReducedCameraSystem {
   [[nodiscard]] Eigen::VectorXd solve(const Eigen::VectorXd& rhs);
 
   /// Selected inversion (Takahashi recursion, supernodal) of the last factorisation: every entry of
-  /// S^-1 on the pattern of the factor, which contains every block of S.
-  void compute_selected_inverse();
+  /// S^-1 on the pattern of the factor, which contains every block of S. keep_factor false: the
+  /// inverse overwrites the factor (its size is the factor's: 0.3 GB at 10,000 images), and
+  /// solve() refuses until the next factorize(); true: it has its own storage.
+  void compute_selected_inverse(bool keep_factor);
+  /// Frees a separately stored selected inverse (the factor stays for solve()).
+  void release_selected_inverse();
   /// Block (i, k) of S^-1 (rows of block i, columns of block k); (i, k) must be in S's pattern.
   [[nodiscard]] Matrix6d inverse_block(std::uint32_t i, std::uint32_t k) const;
 
@@ -64,6 +68,7 @@ class ReducedCameraSystem {
   std::vector<std::uint32_t> slot_row_;
   std::vector<Matrix6d> values_;
   double min_relative_pivot_ = 0.0;
+  bool factor_overwritten_ = false;  ///< by an in-place selected inverse
 };
 
 }  // namespace georef::host::bundle::detail

@@ -16,10 +16,13 @@ namespace {
 // solves S x = e_j for the global unknowns' columns j (compute_pose_covariance off).
 class GlobalInverseBlocks {
  public:
-  GlobalInverseBlocks(ReducedCameraSystem* system, std::size_t n_images, bool selected_inversion)
+  // keep_factor: the factor stays usable for solves after the selected inversion (which then
+  // has its own storage); else the inverse overwrites it.
+  GlobalInverseBlocks(ReducedCameraSystem* system, std::size_t n_images, bool selected_inversion,
+                      bool keep_factor)
       : system_(*system), n_images_(n_images), selected_inversion_(selected_inversion) {
     if (selected_inversion_) {
-      system_.compute_selected_inverse();
+      system_.compute_selected_inverse(keep_factor);
       return;
     }
     const auto n_rows = static_cast<Eigen::Index>(6 * system_.blocks());
@@ -335,7 +338,14 @@ void compute_covariances(const Problem& problem, const Options& options, Engine*
         std::make_shared<PoseFunctionalCovariance>(engine->system_, n_images, s2);
   }
   const GlobalInverseBlocks inverse_block(engine->system_.get(), n_images,
-                                          options.compute_pose_covariance);
+                                          options.compute_pose_covariance, options.keep_factor);
+  // A kept factor outlives the solve; its selected inverse (as large) is freed on the way out.
+  struct ReleaseInverse {
+    ReducedCameraSystem* system;
+    ~ReleaseInverse() {
+      if (system != nullptr) system->release_selected_inverse();
+    }
+  } release_inverse{options.keep_factor ? engine->system_.get() : nullptr};
   if (options.compute_pose_covariance) {
     sol->cov_pose.resize(n_images);
     for (std::size_t i = 0; i < n_images; ++i) {

@@ -253,6 +253,9 @@ MethodRun run_method(const std::string& method, const hp::Project& selected, con
 
   std::string how;
   const core::CameraMount start = mount_start(method, selected, o, cache, how);
+  if (cache->release_at_after_start && (method == "one-step" || method == "one-step-corr")) {
+    cache->at.reset();
+  }
   NavigationErrorModel navigation = model;
   if (method == "one-step") {
     navigation.correlation_time_s = 0.0;

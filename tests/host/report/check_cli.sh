@@ -94,7 +94,7 @@ head -1 "$W/snoop/rejected.csv" | grep -q '^iteration,kind,image,point,component
     || fail "at --snoop: rejected.csv header"
 rejected=$(($(grep -c '' "$W/snoop/rejected.csv") - 1))
 [ "$rejected" -ge 40 ] || fail "at --snoop: $rejected rejections for ~47 blunders"
-grep -q '^  snooping  1: ' "$W/snoop.log" || fail "at --snoop: no progress lines"
+grep -q '^georef at: snooping  1: ' "$W/snoop.log" || fail "at --snoop: no progress lines"
 # By default the robust first pass finds them first (gross_errors.csv), the snooping the rest.
 "$G" at "$W/blunders" --snoop -q --out "$W/screened" > "$W/screened.log" 2>&1 || { cat "$W/screened.log"; fail "at --snoop (screened)"; }
 gross=$(grep -c '^robust-residual,' "$W/screened/gross_errors.csv")

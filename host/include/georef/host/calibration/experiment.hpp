@@ -146,8 +146,8 @@ struct ExperimentResult {
 struct ExperimentOptions {
   /// Progress lines (one per run and per method), without newline; none when empty.
   std::function<void(const std::string& line)> progress;
-  /// Of every adjustment (tolerances, iteration callback).
-  bundle::Options solver;
+  /// Of every adjustment (tolerances, iteration callback); no point covariances (methods.hpp).
+  bundle::Options solver = without_point_covariance();
 };
 
 /// Resolves every run's selection against `full` (strips, then the control roles), before any

@@ -16,9 +16,9 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <memory>
 #include <optional>
-#include <functional>
 #include <string>
 #include <vector>
 
@@ -38,6 +38,14 @@ namespace georef::host::calibration {
 const std::vector<std::string>& method_names();
 /// "at, two-step, ..." for messages.
 std::string method_list();
+
+/// bundle::Options with compute_point_covariance off: what the methods need (the EO covariances,
+/// the global blocks'), not the points' 3x3 nor the redundancy numbers.
+inline bundle::Options without_point_covariance() {
+  bundle::Options o;
+  o.compute_point_covariance = false;
+  return o;
+}
 
 struct MethodOptions {
   /// The mount of the AT's initial poses (default boresight (180, 0, 180) deg, lever 0); omega
@@ -70,8 +78,10 @@ struct MethodOptions {
   std::optional<Eigen::Vector3d> lever_prior_b_m;
   double lever_prior_sigma_m = 0.01;
   std::array<bool, 8> self_calibration{};  ///< focal, x0, y0, k1, k2, k3, p1, p2
-  /// Of every adjustment (AT, one-step, two-step-corr): tolerances, progress callback.
-  bundle::Options solver;
+  /// Of every adjustment (AT, one-step, two-step-corr): tolerances, progress callback. No point
+  /// covariances or redundancy numbers by default: only data snooping uses them (it asks for
+  /// them itself), and at 10,000 images they cost 1-2 s per adjustment.
+  bundle::Options solver = without_point_covariance();
 };
 
 /// Work that methods on the same selection share (the AT, the two-step start). Pass the same
@@ -84,6 +94,10 @@ bundle::Options method_at_solver(const MethodOptions& o);
 struct MethodCache {
   std::shared_ptr<const AtResult> at;
   std::shared_ptr<const TwoStepResult> two_step;  ///< diagonal weights
+  /// A command that runs one method sets this: a one-step method then lets go of the AT (its
+  /// problem and kept factor, about 0.4 GB at 10,000 images) once it has its start, before its
+  /// own adjustment. A cache shared by several methods (an experiment) keeps it.
+  bool release_at_after_start = false;
 };
 
 struct MethodRun {
