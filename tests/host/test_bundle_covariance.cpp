@@ -345,10 +345,10 @@ TEST(BundleCovariance, OpkJacobianOfTheRotationVector) {
   EXPECT_NEAR(e.sigma_kappa_mgon, 4.0, 1e-6);
 }
 
-// The selected inversion overwrites the factor unless the factor is kept (keep_factor): the same
-// arithmetic either way, so the covariances are the same to the bit; a kept factor still answers
-// pose functionals afterwards (its inverse's own storage freed).
-TEST(BundleCovariance, InPlaceSelectedInversionGivesTheSameCovariances) {
+// The selected inversion overwrites the factor; a kept factor (keep_factor) is factorised again
+// at its first solve. The covariances are the same to the bit either way, and the kept factor's
+// solves agree with the selected inverse.
+TEST(BundleCovariance, KeptFactorAfterTheSelectedInversionSolvesAgain) {
   gt::BlockSpec spec;
   spec.strips = 4;
   spec.images_per_strip = 9;

@@ -196,8 +196,7 @@ struct ReducedCameraSystem::Impl {
   std::vector<double> scale;   // S_scaled = D S D, D = diag(scale)
   std::vector<int> iperm;      // original scalar index -> position in the factor
   std::vector<int> col_super;  // factor column -> supernode
-  std::vector<double> Z;       // selected inverse, in L's supernodal layout (own storage)
-  const double* z = nullptr;   // the selected inverse: Z's data, or L->x when computed in place
+  const double* z = nullptr;   // the selected inverse (in L->x, L's supernodal layout), or null
   // Slot t = (i, k) of S lands in A's block column slot_col[t] (a permuted block index); in
   // column c of that block column its 6 rows start slot_off[t] entries after the diagonal
   // block's 6 - c (unused for a diagonal slot). slot_transposed[t]: stored as block (k, i), the
@@ -399,7 +398,6 @@ ReducedCameraSystem::~ReducedCameraSystem() = default;
 void ReducedCameraSystem::set_pattern(std::vector<std::vector<std::uint32_t>> rows_of_column) {
   Impl& m = *impl_;
   m.z = nullptr;  // a new factor layout: no selected inverse any more
-  std::vector<double>().swap(m.Z);
   factor_overwritten_ = false;
   n_ = rows_of_column.size();
   col_start_.assign(n_ + 1, 0);
@@ -576,9 +574,9 @@ long ReducedCameraSystem::factorize(const Eigen::VectorXd* reference_diagonal) {
     }
   }
   const int* Perm = static_cast<const int*>(m.L->Perm);
-  // The factorisation rewrites all of L->x: an inverse computed in place there is gone.
+  // The factorisation rewrites all of L->x: the selected inverse there is gone.
   factor_overwritten_ = false;
-  if (m.z == m.L->x) m.z = nullptr;
+  m.z = nullptr;
   const long minor = m.numeric_factorize();
   if (minor >= 0) return Perm[minor] / 6;
   min_relative_pivot_ = std::numeric_limits<double>::infinity();
@@ -610,7 +608,11 @@ long ReducedCameraSystem::factorize(const Eigen::VectorXd* reference_diagonal) {
 Eigen::VectorXd ReducedCameraSystem::solve(const Eigen::VectorXd& rhs) {
   Impl& m = *impl_;
   if (factor_overwritten_) {
-    throw std::logic_error("bundle: solve() after an in-place selected inversion");
+    // A (the scaled S of the last factorize()) is intact: the same factor again, which the
+    // selected inverse had overwritten; the inverse is then gone.
+    if (m.numeric_factorize() >= 0) throw std::logic_error("bundle: refactorisation failed");
+    factor_overwritten_ = false;
+    m.z = nullptr;
   }
   const std::size_t n = 6 * n_;
   cholmod_dense* b = cholmod_allocate_dense(n, 1, n, CHOLMOD_REAL, &m.common);
@@ -633,7 +635,7 @@ Eigen::VectorXd ReducedCameraSystem::solve(const Eigen::VectorXd& rhs) {
 // supernodes from last to first has it ready. The cost is of the order of the factorisation's.
 // In place, supernode s's Z overwrites its L once L_D and L_R are copied (LD, Y): the supernodes
 // after it, whose Z it reads, hold Z already, and nothing reads their L any more.
-void ReducedCameraSystem::compute_selected_inverse(bool keep_factor) {
+void ReducedCameraSystem::compute_selected_inverse() {
   Impl& m = *impl_;
   const cholmod_factor& L = *m.L;
   const auto nsuper = static_cast<int>(L.nsuper);
@@ -642,6 +644,7 @@ void ReducedCameraSystem::compute_selected_inverse(bool keep_factor) {
   const auto* px = static_cast<const int*>(L.px);
   const auto* Ls = static_cast<const int*>(L.s);
   const auto* Lx = static_cast<const double*>(L.x);
+  if (factor_overwritten_) throw std::logic_error("bundle: selected inversion without a factor");
   // The gather and inverse_block's search rely on CHOLMOD's sorted supernode rows.
   for (int s = 0; s < nsuper; ++s) {
     const int* rows = Ls + pi[s];
@@ -650,15 +653,8 @@ void ReducedCameraSystem::compute_selected_inverse(bool keep_factor) {
     }
   }
   // Every entry of Z is written below (each supernode's Z_DD and Z_RD).
-  double* z = nullptr;
-  if (keep_factor) {
-    m.Z.resize(L.xsize);
-    z = m.Z.data();
-  } else {
-    std::vector<double>().swap(m.Z);
-    z = static_cast<double*>(L.x);
-    factor_overwritten_ = true;
-  }
+  auto* z = static_cast<double*>(L.x);
+  factor_overwritten_ = true;
   m.z = z;
 
   using MatrixXdC = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
@@ -746,12 +742,6 @@ void ReducedCameraSystem::compute_selected_inverse(bool keep_factor) {
   std::thread helper([&] { run_subtrees(split.subtrees[1], second); });
   run_subtrees(split.subtrees[0], main);
   helper.join();
-}
-
-void ReducedCameraSystem::release_selected_inverse() {
-  Impl& m = *impl_;
-  if (m.z == m.Z.data()) m.z = nullptr;
-  std::vector<double>().swap(m.Z);
 }
 
 Matrix6d ReducedCameraSystem::inverse_block(std::uint32_t i, std::uint32_t k) const {

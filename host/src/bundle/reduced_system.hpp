@@ -41,16 +41,14 @@ class ReducedCameraSystem {
   /// non-positive or vanishes: below kPivotTolerance of reference_diagonal (the image's own
   /// information before the points were eliminated; S's diagonal when null).
   long factorize(const Eigen::VectorXd* reference_diagonal = nullptr);
-  /// Solves S x = rhs with the last factorisation.
+  /// Solves S x = rhs with the last factorisation (factorised again from the same S first when a
+  /// selected inversion has overwritten it).
   [[nodiscard]] Eigen::VectorXd solve(const Eigen::VectorXd& rhs);
 
   /// Selected inversion (Takahashi recursion, supernodal) of the last factorisation: every entry of
-  /// S^-1 on the pattern of the factor, which contains every block of S. keep_factor false: the
-  /// inverse overwrites the factor (its size is the factor's: 0.3 GB at 10,000 images), and
-  /// solve() refuses until the next factorize(); true: it has its own storage.
-  void compute_selected_inverse(bool keep_factor);
-  /// Frees a separately stored selected inverse (the factor stays for solve()).
-  void release_selected_inverse();
+  /// S^-1 on the pattern of the factor, which contains every block of S. It overwrites the factor
+  /// (the two are as large: 0.3 GB each at 10,000 images); a later solve() factorises S again.
+  void compute_selected_inverse();
   /// Block (i, k) of S^-1 (rows of block i, columns of block k); (i, k) must be in S's pattern.
   [[nodiscard]] Matrix6d inverse_block(std::uint32_t i, std::uint32_t k) const;
 
@@ -68,7 +66,7 @@ class ReducedCameraSystem {
   std::vector<std::uint32_t> slot_row_;
   std::vector<Matrix6d> values_;
   double min_relative_pivot_ = 0.0;
-  bool factor_overwritten_ = false;  ///< by an in-place selected inverse
+  bool factor_overwritten_ = false;  ///< by the selected inverse
 };
 
 }  // namespace georef::host::bundle::detail

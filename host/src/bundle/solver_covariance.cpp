@@ -16,13 +16,10 @@ namespace {
 // solves S x = e_j for the global unknowns' columns j (compute_pose_covariance off).
 class GlobalInverseBlocks {
  public:
-  // keep_factor: the factor stays usable for solves after the selected inversion (which then
-  // has its own storage); else the inverse overwrites it.
-  GlobalInverseBlocks(ReducedCameraSystem* system, std::size_t n_images, bool selected_inversion,
-                      bool keep_factor)
+  GlobalInverseBlocks(ReducedCameraSystem* system, std::size_t n_images, bool selected_inversion)
       : system_(*system), n_images_(n_images), selected_inversion_(selected_inversion) {
     if (selected_inversion_) {
-      system_.compute_selected_inverse(keep_factor);
+      system_.compute_selected_inverse();
       return;
     }
     const auto n_rows = static_cast<Eigen::Index>(6 * system_.blocks());
@@ -337,15 +334,10 @@ void compute_covariances(const Problem& problem, const Options& options, Engine*
     sol->pose_functional_covariance =
         std::make_shared<PoseFunctionalCovariance>(engine->system_, n_images, s2);
   }
+  // The selected inversion overwrites the factor; a kept factor (pose functionals) is
+  // factorised again at its first solve.
   const GlobalInverseBlocks inverse_block(engine->system_.get(), n_images,
-                                          options.compute_pose_covariance, options.keep_factor);
-  // A kept factor outlives the solve; its selected inverse (as large) is freed on the way out.
-  struct ReleaseInverse {
-    ReducedCameraSystem* system;
-    ~ReleaseInverse() {
-      if (system != nullptr) system->release_selected_inverse();
-    }
-  } release_inverse{options.keep_factor ? engine->system_.get() : nullptr};
+                                          options.compute_pose_covariance);
   if (options.compute_pose_covariance) {
     sol->cov_pose.resize(n_images);
     for (std::size_t i = 0; i < n_images; ++i) {

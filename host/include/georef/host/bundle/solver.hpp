@@ -58,6 +58,8 @@ struct Options {
   bool compute_pose_covariance = true;
   /// Keep the reduced system's factor in Solution::pose_functional_covariance (memory: the
   /// factor's, about that of the solve) for covariances of functions of several images' poses.
+  /// When the selected inversion (compute_pose_covariance) has overwritten it, its first use
+  /// factorises the kept matrix again (one factorisation; the peak stays one factor's).
   bool keep_factor = false;
   /// Also the cross-redundancy blocks between the rays of each point
   /// (Solution::image_cross_redundancy; needs compute_point_covariance and
