@@ -1,6 +1,6 @@
 # Firmware: what flies. So far the EO log format and the pipeline shared by the daemon, replay and
 # the hardware-in-the-loop tests.
-add_library(georef_eo_io STATIC src/eo_csv.cpp src/eo_jsonl.cpp)
+add_library(georef_eo_io STATIC src/eo_csv.cpp src/eo_jsonl.cpp src/text_row.cpp)
 target_include_directories(georef_eo_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(georef_eo_io PUBLIC georef_core)
 georef_warnings(georef_eo_io)

@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "georef/firmware/eo_csv.hpp"
+#include "georef/firmware/text_row.hpp"
 
 namespace georef::firmware {
 namespace {
@@ -15,27 +16,6 @@ bool is_text_column(const char* name, std::size_t length) {
   return false;
 }
 
-class Out {
- public:
-  Out(char* out, std::size_t capacity) : out_(out), capacity_(capacity) {}
-  void put(const char* text, std::size_t length) {
-    if (length_ + length > capacity_) {
-      overflow_ = true;
-      return;
-    }
-    std::memcpy(out_ + length_, text, length);
-    length_ += length;
-  }
-  void put(const char* text) { put(text, std::strlen(text)); }
-  [[nodiscard]] std::size_t length() const { return overflow_ ? 0 : length_; }
-
- private:
-  char* out_;
-  std::size_t capacity_;
-  std::size_t length_ = 0;
-  bool overflow_ = false;
-};
-
 }  // namespace
 
 std::size_t format_eo_json_line(const core::EoRecord& record, char* out, std::size_t capacity) {
@@ -46,8 +26,8 @@ std::size_t format_eo_json_line(const core::EoRecord& record, char* out, std::si
   const char* h = header;
   const char* v = row;
   const char* const row_end = row + row_length;
-  Out o(out, capacity);
-  o.put("{");
+  TextRow o(out, capacity);
+  o.character('{');
   bool first = true;
   while (*h != '\0') {
     const char* h_end = std::strchr(h, ',');
@@ -57,25 +37,25 @@ std::size_t format_eo_json_line(const core::EoRecord& record, char* out, std::si
     if (v_end == nullptr) v_end = row_end;
     const std::size_t name_length = static_cast<std::size_t>(h_end - h);
     const std::size_t value_length = static_cast<std::size_t>(v_end - v);
-    if (!first) o.put(",");
+    if (!first) o.character(',');
     first = false;
-    o.put("\"");
-    o.put(h, name_length);
-    o.put("\":");
+    o.character('"');
+    o.text(h, name_length);
+    o.literal("\":");
     if (value_length == 0 && !is_text_column(h, name_length)) {
-      o.put("null");
+      o.literal("null");
     } else if (is_text_column(h, name_length)) {
       // Names are lower-case words joined by '|': nothing to escape.
-      o.put("\"");
-      o.put(v, value_length);
-      o.put("\"");
+      o.character('"');
+      o.text(v, value_length);
+      o.character('"');
     } else {
-      o.put(v, value_length);
+      o.text(v, value_length);
     }
     h = *h_end == ',' ? h_end + 1 : h_end;
     v = v_end < row_end ? v_end + 1 : row_end;
   }
-  o.put("}");
+  o.character('}');
   return o.length();
 }
 

@@ -1,19 +1,19 @@
 #include "georef/decode_command.hpp"
 
+#include <cerrno>
 #include <cinttypes>
-#include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "common/capture_file.hpp"
 #include "georef/cli_errors.hpp"
 #include "georef/core/decode/decoder_set.hpp"
 #include "georef/core/gps_week.hpp"
 #include "georef/core/units.hpp"
+#include "georef/firmware/text_row.hpp"
 
 namespace georef::tools {
 namespace {
@@ -22,6 +22,7 @@ using core::decode::EventMark;
 using core::decode::NavRecord;
 using core::decode::StatusNote;
 using core::decode::TimeFix;
+using firmware::TextRow;
 namespace nav_field = core::decode::nav_field;
 
 struct DecodeOptions {
@@ -32,25 +33,127 @@ struct DecodeOptions {
   bool counters_only = false;
 };
 
-std::string week_time(core::GpsTime t, bool valid) {
-  if (!valid) return ",";
-  const core::GpsWeekTime wt = core::to_week_time(t);
-  char b[48];
-  std::snprintf(b, sizeof b, "%" PRId32 ",%" PRId64 ".%09" PRId64, wt.week,
-                wt.ns_of_week / core::kNsPerSecond, wt.ns_of_week % core::kNsPerSecond);
-  return b;
+// stdout in large blocks: records are formatted straight into one buffer, allocated once, and
+// written with fwrite when it is full. No allocation, no flush per record; a write error stops
+// the output once (failed(), error()).
+class BlockOutput {
+ public:
+  explicit BlockOutput(std::FILE* out) : out_(out), buffer_(kBlockBytes + kRecordRoomBytes) {}
+
+  /// Formats one record with `format(TextRow&)` at the end of the buffer. The room left is never
+  /// below kRecordRoomBytes; should a record not fit it, it is formatted again into the emptied
+  /// buffer.
+  template <typename Format>
+  void record(Format&& format) {
+    if (failed_) return;
+    TextRow row(buffer_.data() + used_, buffer_.size() - used_);
+    format(row);
+    if (row.overflowed()) {
+      flush();
+      if (failed_) return;
+      TextRow again(buffer_.data(), buffer_.size());
+      format(again);
+      used_ = again.length();  // 0 (dropped) only for a record above 1 MiB: none can be
+    } else {
+      used_ += row.length();
+    }
+    if (used_ >= kBlockBytes) flush();
+  }
+
+  /// Writes what is buffered and flushes the stream; false on a write error.
+  bool finish() {
+    flush();
+    if (!failed_ && std::fflush(out_) != 0) fail();
+    return !failed_;
+  }
+  [[nodiscard]] bool failed() const { return failed_; }
+  [[nodiscard]] int error() const { return errno_; }
+
+ private:
+  // 1 MiB writes: few system calls, and a buffer that stays in L2/L3 while it is filled.
+  static constexpr std::size_t kBlockBytes = 1024 * 1024;
+  // Above the longest record there can be: 20 values of at most 330 characters (%.10f of
+  // 1.8e308), or a 96-byte status text escaped to 6 bytes a byte.
+  static constexpr std::size_t kRecordRoomBytes = 64 * 1024;
+
+  void flush() {
+    if (failed_ || used_ == 0) return;
+    if (std::fwrite(buffer_.data(), 1, used_, out_) != used_) fail();
+    used_ = 0;
+  }
+  void fail() {
+    failed_ = true;
+    errno_ = errno;
+  }
+
+  std::FILE* out_;
+  std::vector<char> buffer_;
+  std::size_t used_ = 0;
+  bool failed_ = false;
+  int errno_ = 0;
+};
+
+// JSON object members in the order written: '{' before the first, ',' before the others.
+class JsonMembers {
+ public:
+  explicit JsonMembers(TextRow& row) : row_(row) {}
+  /// `key` is the member's name already quoted, with its colon: "\"lat_deg\":".
+  template <std::size_t N>
+  TextRow& key(const char (&key)[N]) {
+    row_.character(first_ ? '{' : ',');
+    first_ = false;
+    row_.literal(key);
+    return row_;
+  }
+  void close() { row_.literal("}\n"); }
+
+ private:
+  TextRow& row_;
+  bool first_ = true;
+};
+
+// The CSV fields of a record: ",v" per value, or "," per value when the record has none.
+void csv_fixed(TextRow& row, bool present, double value, int decimals) {
+  row.character(',');
+  if (present) row.fixed(value, decimals);
+}
+
+// CSV week and seconds of week, or two empty fields.
+void csv_week_time(TextRow& row, core::GpsTime t, bool valid) {
+  if (valid) {
+    row.week_time(t);
+  } else {
+    row.character(',');
+  }
+}
+
+// A name from the program's tables as a JSON string (lower-case words: escaped all the same, so
+// that no new name can break a line).
+void json_name(TextRow& row, const char* name) {
+  row.json_string(name, std::strlen(name));
+}
+
+void csv_text(TextRow& row, const char* text) {
+  // Commas and line ends would break the table: blanks instead.
+  for (const char* c = text; *c != '\0'; ++c) {
+    row.character(*c == ',' || *c == '\n' || *c == '\r' ? ' ' : *c);
+  }
 }
 
 // One line per record, CSV or JSON lines; fields a record does not carry are left empty/out.
+// JSON members are in the alphabetical order nlohmann::json wrote them in before (its objects
+// are sorted maps), so that the lines stay those of earlier versions.
 class Printer : public core::decode::RecordSink {
  public:
-  explicit Printer(bool json) : json_(json) {
+  Printer(bool json, std::FILE* out) : json_(json), out_(out) {
     if (!json_) {
-      std::printf(
-          "record,protocol,message_id,gps_week,time_s,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,"
-          "roll_deg,pitch_deg,heading_deg,sigma_north_m,sigma_east_m,sigma_down_m,"
-          "sigma_roll_mgon,sigma_pitch_mgon,sigma_heading_mgon,status,receiver_status,"
-          "event_input,event_count,gps_minus_utc_s,text\n");
+      out_.record([](TextRow& row) {
+        row.literal(
+            "record,protocol,message_id,gps_week,time_s,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,"
+            "roll_deg,pitch_deg,heading_deg,sigma_north_m,sigma_east_m,sigma_down_m,"
+            "sigma_roll_mgon,sigma_pitch_mgon,sigma_heading_mgon,status,receiver_status,"
+            "event_input,event_count,gps_minus_utc_s,text\n");
+      });
     }
   }
   void on_nav(const NavRecord& r) override { print_nav("nav", r, nullptr); }
@@ -67,119 +170,165 @@ class Printer : public core::decode::RecordSink {
     }
   }
   void on_time(const TimeFix& f) override {
-    if (json_) {
-      nlohmann::json j = {{"record", "time"},
-                          {"protocol", core::decode::to_string(f.protocol)},
-                          {"message_id", f.message_id}};
-      add_time(j, f.t_gps, f.time_valid);
-      if (f.utc_offset_valid) j["gps_minus_utc_s"] = f.gps_minus_utc_s;
-      std::printf("%s\n", j.dump().c_str());
-    } else {
-      std::printf("time,%s,%" PRIu32 ",%s,,,,,,,,,,,,,,,,,,,,%s,\n",
-                  core::decode::to_string(f.protocol), f.message_id,
-                  week_time(f.t_gps, f.time_valid).c_str(),
-                  f.utc_offset_valid ? std::to_string(f.gps_minus_utc_s).c_str() : "");
-    }
+    out_.record([&](TextRow& row) { json_ ? time_json(row, f) : time_csv(row, f); });
   }
   void on_status(const StatusNote& n) override {
-    if (json_) {
-      nlohmann::json j = {{"record", "status"},
-                          {"protocol", core::decode::to_string(n.protocol)},
-                          {"message_id", n.message_id},
-                          {"text", n.text}};
-      std::printf("%s\n", j.dump().c_str());
-    } else {
-      std::string text = n.text;
-      for (char& c : text) {
-        if (c == ',' || c == '\n' || c == '\r') c = ' ';
-      }
-      std::printf("status,%s,%" PRIu32 ",,,,,,,,,,,,,,,,,,,,,,,%s\n",
-                  core::decode::to_string(n.protocol), n.message_id, text.c_str());
-    }
+    out_.record([&](TextRow& row) { json_ ? status_json(row, n) : status_csv(row, n); });
   }
 
+  [[nodiscard]] bool finish() { return out_.finish(); }
+  [[nodiscard]] bool failed() const { return out_.failed(); }
+  [[nodiscard]] int error() const { return out_.error(); }
+
  private:
-  static void add_time(nlohmann::json& j, core::GpsTime t, bool valid) {
-    if (!valid) return;
-    const core::GpsWeekTime wt = core::to_week_time(t);
-    j["gps_week"] = wt.week;
-    j["time_s"] = static_cast<double>(wt.ns_of_week) * 1e-9;
+  static void time_json(TextRow& row, const TimeFix& f) {
+    JsonMembers j(row);
+    if (f.utc_offset_valid) j.key("\"gps_minus_utc_s\":").signed_integer(f.gps_minus_utc_s);
+    const core::GpsWeekTime wt = core::to_week_time(f.t_gps);
+    if (f.time_valid) j.key("\"gps_week\":").signed_integer(wt.week);
+    j.key("\"message_id\":").unsigned_integer(f.message_id);
+    json_name(j.key("\"protocol\":"), core::decode::to_string(f.protocol));
+    j.key("\"record\":").literal("\"time\"");
+    if (f.time_valid) j.key("\"time_s\":").shortest(seconds_of_week(wt));
+    j.close();
+  }
+  static void time_csv(TextRow& row, const TimeFix& f) {
+    row.literal("time,");
+    row.text(core::decode::to_string(f.protocol));
+    row.character(',');
+    row.unsigned_integer(f.message_id);
+    row.character(',');
+    csv_week_time(row, f.t_gps, f.time_valid);
+    row.literal(",,,,,,,,,,,,,,,,,,,,");
+    if (f.utc_offset_valid) row.signed_integer(f.gps_minus_utc_s);
+    row.literal(",\n");
+  }
+  static void status_json(TextRow& row, const StatusNote& n) {
+    JsonMembers j(row);
+    j.key("\"message_id\":").unsigned_integer(n.message_id);
+    json_name(j.key("\"protocol\":"), core::decode::to_string(n.protocol));
+    j.key("\"record\":").literal("\"status\"");
+    j.key("\"text\":").json_string(n.text, ::strnlen(n.text, sizeof n.text));
+    j.close();
+  }
+  static void status_csv(TextRow& row, const StatusNote& n) {
+    row.literal("status,");
+    row.text(core::decode::to_string(n.protocol));
+    row.character(',');
+    row.unsigned_integer(n.message_id);
+    row.literal(",,,,,,,,,,,,,,,,,,,,,,,");
+    char text[sizeof n.text + 1];
+    std::memcpy(text, n.text, sizeof n.text);
+    text[sizeof n.text] = '\0';
+    csv_text(row, text);
+    row.character('\n');
+  }
+
+  // The double the JSON lines always carried (a product, not a quotient: the same bits as before).
+  static double seconds_of_week(const core::GpsWeekTime& wt) {
+    return static_cast<double>(wt.ns_of_week) * 1e-9;
   }
 
   void print_nav(const char* kind, const NavRecord& r, const EventMark* mark) {
+    out_.record(
+        [&](TextRow& row) { json_ ? nav_json(row, kind, r, mark) : nav_csv(row, kind, r, mark); });
+  }
+
+  static void nav_json(TextRow& row, const char* kind, const NavRecord& r, const EventMark* mark) {
     using core::rad_to_deg;
     using core::rad_to_mgon;
     const std::uint32_t f = r.fields;
-    if (json_) {
-      nlohmann::json j = {{"record", kind},
-                          {"protocol", core::decode::to_string(r.protocol)},
-                          {"message_id", r.message_id}};
-      add_time(j, r.t_gps, r.time_valid);
-      if (f & nav_field::kPosition) {
-        j["lat_deg"] = rad_to_deg(r.position.lat_rad);
-        j["lon_deg"] = rad_to_deg(r.position.lon_rad);
-        j["h_m"] = r.position.h_ell_m;
-      }
-      if (f & nav_field::kVelocity) {
-        j["vn_mps"] = r.v_n_mps.x();
-        j["ve_mps"] = r.v_n_mps.y();
-        j["vd_mps"] = r.v_n_mps.z();
-      }
-      if (f & nav_field::kRoll) j["roll_deg"] = rad_to_deg(r.attitude.roll_rad);
-      if (f & nav_field::kPitch) j["pitch_deg"] = rad_to_deg(r.attitude.pitch_rad);
-      if (f & nav_field::kHeading) j["heading_deg"] = rad_to_deg(r.attitude.heading_rad);
-      if (f & nav_field::kPositionSigma) {
-        j["sigma_north_m"] = r.sigmas.north_m;
-        j["sigma_east_m"] = r.sigmas.east_m;
-        j["sigma_down_m"] = r.sigmas.down_m;
-      }
-      if (f & nav_field::kAttitudeSigma) {
-        j["sigma_roll_mgon"] = rad_to_mgon(r.sigmas.roll_rad);
-        j["sigma_pitch_mgon"] = rad_to_mgon(r.sigmas.pitch_rad);
-        j["sigma_heading_mgon"] = rad_to_mgon(r.sigmas.heading_rad);
-      }
-      if (f & nav_field::kStatus) {
-        j["status"] = core::to_string(r.status);
-        j["receiver_status"] = r.receiver_status;
-      }
-      if (mark != nullptr) {
-        j["event_input"] = mark->input;
-        j["event_count"] = mark->count;
-      }
-      std::printf("%s\n", j.dump().c_str());
-      return;
+    const bool position = (f & nav_field::kPosition) != 0;
+    const bool velocity = (f & nav_field::kVelocity) != 0;
+    const bool position_sigma = (f & nav_field::kPositionSigma) != 0;
+    const bool attitude_sigma = (f & nav_field::kAttitudeSigma) != 0;
+    const bool status = (f & nav_field::kStatus) != 0;
+    const core::GpsWeekTime wt = core::to_week_time(r.t_gps);
+    JsonMembers j(row);
+    if (mark != nullptr) {
+      j.key("\"event_count\":").unsigned_integer(mark->count);
+      j.key("\"event_input\":").unsigned_integer(mark->input);
     }
-    std::string line = std::string(kind) + "," + core::decode::to_string(r.protocol) + "," +
-                       std::to_string(r.message_id) + "," + week_time(r.t_gps, r.time_valid);
-    char b[256];
-    auto add = [&](bool present, const char* format, auto... values) {
-      if (present) {
-        std::snprintf(b, sizeof b, format, values...);
-        line += b;
-      } else {
-        // one empty field per value
-        for (std::size_t i = 0; i < sizeof...(values); ++i) line += ",";
-      }
-    };
-    add(f & nav_field::kPosition, ",%.10f,%.10f,%.4f", rad_to_deg(r.position.lat_rad),
-        rad_to_deg(r.position.lon_rad), r.position.h_ell_m);
-    add(f & nav_field::kVelocity, ",%.4f,%.4f,%.4f", r.v_n_mps.x(), r.v_n_mps.y(), r.v_n_mps.z());
-    add(f & nav_field::kRoll, ",%.9f", rad_to_deg(r.attitude.roll_rad));
-    add(f & nav_field::kPitch, ",%.9f", rad_to_deg(r.attitude.pitch_rad));
-    add(f & nav_field::kHeading, ",%.9f", rad_to_deg(r.attitude.heading_rad));
-    add(f & nav_field::kPositionSigma, ",%.4f,%.4f,%.4f", static_cast<double>(r.sigmas.north_m),
-        static_cast<double>(r.sigmas.east_m), static_cast<double>(r.sigmas.down_m));
-    add(f & nav_field::kAttitudeSigma, ",%.3f,%.3f,%.3f", rad_to_mgon(r.sigmas.roll_rad),
-        rad_to_mgon(r.sigmas.pitch_rad), rad_to_mgon(r.sigmas.heading_rad));
-    add(f & nav_field::kStatus, ",%s,%u", core::to_string(r.status),
-        static_cast<unsigned>(r.receiver_status));
-    add(mark != nullptr, ",%u,%" PRIu32, mark ? static_cast<unsigned>(mark->input) : 0u,
-        mark ? mark->count : 0u);
-    line += ",,";  // gps_minus_utc_s, text
-    std::printf("%s\n", line.c_str());
+    if (r.time_valid) j.key("\"gps_week\":").signed_integer(wt.week);
+    if (position) j.key("\"h_m\":").shortest(r.position.h_ell_m);
+    if (f & nav_field::kHeading) {
+      j.key("\"heading_deg\":").shortest(rad_to_deg(r.attitude.heading_rad));
+    }
+    if (position) {
+      j.key("\"lat_deg\":").shortest(rad_to_deg(r.position.lat_rad));
+      j.key("\"lon_deg\":").shortest(rad_to_deg(r.position.lon_rad));
+    }
+    j.key("\"message_id\":").unsigned_integer(r.message_id);
+    if (f & nav_field::kPitch) j.key("\"pitch_deg\":").shortest(rad_to_deg(r.attitude.pitch_rad));
+    json_name(j.key("\"protocol\":"), core::decode::to_string(r.protocol));
+    if (status) j.key("\"receiver_status\":").unsigned_integer(r.receiver_status);
+    json_name(j.key("\"record\":"), kind);
+    if (f & nav_field::kRoll) j.key("\"roll_deg\":").shortest(rad_to_deg(r.attitude.roll_rad));
+    if (position_sigma) {
+      j.key("\"sigma_down_m\":").shortest(r.sigmas.down_m);
+      j.key("\"sigma_east_m\":").shortest(r.sigmas.east_m);
+    }
+    if (attitude_sigma) {
+      j.key("\"sigma_heading_mgon\":").shortest(rad_to_mgon(r.sigmas.heading_rad));
+    }
+    if (position_sigma) j.key("\"sigma_north_m\":").shortest(r.sigmas.north_m);
+    if (attitude_sigma) {
+      j.key("\"sigma_pitch_mgon\":").shortest(rad_to_mgon(r.sigmas.pitch_rad));
+      j.key("\"sigma_roll_mgon\":").shortest(rad_to_mgon(r.sigmas.roll_rad));
+    }
+    if (status) json_name(j.key("\"status\":"), core::to_string(r.status));
+    if (r.time_valid) j.key("\"time_s\":").shortest(seconds_of_week(wt));
+    if (velocity) {
+      j.key("\"vd_mps\":").shortest(r.v_n_mps.z());
+      j.key("\"ve_mps\":").shortest(r.v_n_mps.y());
+      j.key("\"vn_mps\":").shortest(r.v_n_mps.x());
+    }
+    j.close();
+  }
+
+  static void nav_csv(TextRow& row, const char* kind, const NavRecord& r, const EventMark* mark) {
+    using core::rad_to_deg;
+    using core::rad_to_mgon;
+    const std::uint32_t f = r.fields;
+    row.text(kind);
+    row.character(',');
+    row.text(core::decode::to_string(r.protocol));
+    row.character(',');
+    row.unsigned_integer(r.message_id);
+    row.character(',');
+    csv_week_time(row, r.t_gps, r.time_valid);
+    const bool position = (f & nav_field::kPosition) != 0;
+    csv_fixed(row, position, rad_to_deg(r.position.lat_rad), 10);
+    csv_fixed(row, position, rad_to_deg(r.position.lon_rad), 10);
+    csv_fixed(row, position, r.position.h_ell_m, 4);
+    const bool velocity = (f & nav_field::kVelocity) != 0;
+    csv_fixed(row, velocity, r.v_n_mps.x(), 4);
+    csv_fixed(row, velocity, r.v_n_mps.y(), 4);
+    csv_fixed(row, velocity, r.v_n_mps.z(), 4);
+    csv_fixed(row, (f & nav_field::kRoll) != 0, rad_to_deg(r.attitude.roll_rad), 9);
+    csv_fixed(row, (f & nav_field::kPitch) != 0, rad_to_deg(r.attitude.pitch_rad), 9);
+    csv_fixed(row, (f & nav_field::kHeading) != 0, rad_to_deg(r.attitude.heading_rad), 9);
+    const bool position_sigma = (f & nav_field::kPositionSigma) != 0;
+    csv_fixed(row, position_sigma, r.sigmas.north_m, 4);
+    csv_fixed(row, position_sigma, r.sigmas.east_m, 4);
+    csv_fixed(row, position_sigma, r.sigmas.down_m, 4);
+    const bool attitude_sigma = (f & nav_field::kAttitudeSigma) != 0;
+    csv_fixed(row, attitude_sigma, rad_to_mgon(r.sigmas.roll_rad), 3);
+    csv_fixed(row, attitude_sigma, rad_to_mgon(r.sigmas.pitch_rad), 3);
+    csv_fixed(row, attitude_sigma, rad_to_mgon(r.sigmas.heading_rad), 3);
+    row.character(',');
+    if (f & nav_field::kStatus) row.text(core::to_string(r.status));
+    row.character(',');
+    if (f & nav_field::kStatus) row.unsigned_integer(r.receiver_status);
+    row.character(',');
+    if (mark != nullptr) row.unsigned_integer(mark->input);
+    row.character(',');
+    if (mark != nullptr) row.unsigned_integer(mark->count);
+    row.literal(",,\n");  // gps_minus_utc_s, text
   }
 
   bool json_;
+  BlockOutput out_;
 };
 
 struct Silent : core::decode::RecordSink {};
@@ -212,11 +361,17 @@ int run_decode(const DecodeOptions& options) {
   }
   Silent silent;
   std::unique_ptr<Printer> printer;
-  if (!options.counters_only) printer = std::make_unique<Printer>(options.format == "jsonl");
+  if (!options.counters_only) {
+    printer = std::make_unique<Printer>(options.format == "jsonl", stdout);
+  }
   core::decode::RecordSink& sink =
       printer ? static_cast<core::decode::RecordSink&>(*printer) : silent;
+  // A write error (a full disk, a closed pipe) ends the decoding: one line, exit 1.
+  const auto output_failed = [&]() { return printer && printer->failed(); };
+  bool read_failed = false;
   if (packets) {
     for (const CaptureChunk& chunk : capture.chunks) {
+      if (output_failed()) break;
       set->feed(chunk.bytes.data(), chunk.bytes.size(), sink);
     }
   } else {
@@ -229,14 +384,21 @@ int run_decode(const DecodeOptions& options) {
     }
     std::vector<std::uint8_t> block(64 * 1024);
     std::size_t n = 0;
-    while ((n = std::fread(block.data(), 1, block.size(), in)) > 0)
+    while (!output_failed() && (n = std::fread(block.data(), 1, block.size(), in)) > 0)
       set->feed(block.data(), n, sink);
-    const bool failed = std::ferror(in) != 0;
+    read_failed = std::ferror(in) != 0;
     std::fclose(in);
-    if (failed) {
-      std::fprintf(stderr, "georef decode: %s: read error\n", options.file.c_str());
-      return 1;
-    }
+  }
+  // The records decoded before a read error are written all the same, as they were when each
+  // line was printed at once.
+  if (printer && !printer->finish()) {
+    std::fprintf(stderr, "georef decode: stdout: cannot write: %s\n",
+                 std::strerror(printer->error()));
+    return 1;
+  }
+  if (read_failed) {
+    std::fprintf(stderr, "georef decode: %s: read error\n", options.file.c_str());
+    return 1;
   }
 
   // The counters, on stderr so that stdout stays a clean table.
