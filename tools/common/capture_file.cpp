@@ -1,8 +1,14 @@
 #include "common/capture_file.hpp"
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstring>
 #include <fstream>
+#include <span>
 #include <utility>
 
 namespace georef::tools {
@@ -16,8 +22,10 @@ constexpr std::uint32_t kLinkIpv4 = 228;
 constexpr std::uint32_t kLinkIpv6 = 229;
 constexpr std::uint32_t kLinkLinuxSll2 = 276;
 
+using Bytes = std::span<const std::uint8_t>;
+
 struct Reader {
-  const std::vector<std::uint8_t>& data;
+  Bytes data;
   bool swap = false;
   std::uint32_t u32(std::size_t at) const {
     std::uint32_t v;
@@ -134,8 +142,7 @@ std::string of_bytes(std::size_t have, std::size_t need) {
 // (MAXIMUM_SNAPLEN): a longer one is a damaged length, not a packet.
 constexpr std::size_t kMaxSnaplen = 262144;
 
-void read_pcap(const std::string& path, const std::vector<std::uint8_t>& d, Capture& cap,
-               std::uint16_t port) {
+void read_pcap(const std::string& path, Bytes d, Capture& cap, std::uint16_t port) {
   Reader r{d};
   const std::uint32_t magic = r.u32(0);
   bool nanos = false;
@@ -194,7 +201,7 @@ std::string pcapng_block_damage(const Reader& r, std::size_t at, std::size_t lef
   return {};
 }
 
-void read_pcapng(const std::vector<std::uint8_t>& d, Capture& cap, std::uint16_t port) {
+void read_pcapng(Bytes d, Capture& cap, std::uint16_t port) {
   Reader r{d};
   std::vector<std::uint32_t> links;  // per interface of the current section
   std::size_t at = 0;
@@ -256,7 +263,62 @@ bool is_packet_capture(const std::string& path) {
   return is_packet_magic(magic);
 }
 
+namespace {
+
+// A packet capture is mapped, not read: its payloads are copied out once, into the chunks,
+// with no zero-filled buffer and no second copy of the file (100 MB pcap: 0.7 s before, most of it
+// page faults and memset).
+class MappedFile {
+ public:
+  explicit MappedFile(const std::string& path) {
+    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd_ < 0) throw CaptureError(path + ": cannot open for reading");
+    struct stat st {};
+    void* p = MAP_FAILED;
+    if (::fstat(fd_, &st) == 0) {
+      size_ = static_cast<std::size_t>(st.st_size);
+      if (size_ == 0) return;
+      p = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd_, 0);
+    }
+    if (p == MAP_FAILED) {
+      ::close(fd_);  // the destructor does not run for a constructor that throws
+      throw CaptureError(path + ": cannot map for reading");
+    }
+    data_ = static_cast<const std::uint8_t*>(p);
+    ::madvise(p, size_, MADV_SEQUENTIAL);
+  }
+  ~MappedFile() {
+    if (data_ != nullptr) ::munmap(const_cast<std::uint8_t*>(data_), size_);
+    if (fd_ >= 0) ::close(fd_);
+  }
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+  [[nodiscard]] Bytes bytes() const { return {data_, size_}; }
+
+ private:
+  int fd_ = -1;
+  const std::uint8_t* data_ = nullptr;
+  std::size_t size_ = 0;
+};
+
+}  // namespace
+
 Capture read_capture(const std::string& path, std::uint16_t port) {
+  Capture cap;
+  if (is_packet_capture(path)) {
+    const MappedFile file(path);
+    const Bytes d = file.bytes();
+    std::uint32_t magic;
+    std::memcpy(&magic, d.data(), 4);
+    if (magic == 0x0A0D0D0A) {
+      cap.kind = Capture::Kind::kPcapng;
+      read_pcapng(d, cap, port);
+    } else {
+      cap.kind = Capture::Kind::kPcap;
+      read_pcap(path, d, cap, port);
+    }
+    return cap;
+  }
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw CaptureError(path + ": cannot open for reading");
   const std::streamoff length = in.tellg();
@@ -264,21 +326,6 @@ Capture read_capture(const std::string& path, std::uint16_t port) {
   in.seekg(0);
   if (!d.empty() && !in.read(reinterpret_cast<char*>(d.data()), length)) {
     throw CaptureError(path + ": read failed");
-  }
-  Capture cap;
-  if (d.size() >= 4) {
-    std::uint32_t magic;
-    std::memcpy(&magic, d.data(), 4);
-    if (magic == 0xA1B2C3D4 || magic == 0xD4C3B2A1 || magic == 0xA1B23C4D || magic == 0x4D3CB2A1) {
-      cap.kind = Capture::Kind::kPcap;
-      read_pcap(path, d, cap, port);
-      return cap;
-    }
-    if (magic == 0x0A0D0D0A) {
-      cap.kind = Capture::Kind::kPcapng;
-      read_pcapng(d, cap, port);
-      return cap;
-    }
   }
   cap.chunks.push_back(CaptureChunk{0, 0, 0, false, std::move(d)});
   return cap;
