@@ -94,7 +94,7 @@ def fmt_range(values, scale=1.0, digits=2):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--georef", default=os.path.join(REPO, "build/h1/tools/georef"))
+    parser.add_argument("--georef", default=os.path.join(REPO, "build/release/tools/georef"))
     parser.add_argument("--baseline", help="a second georef run in the same interleaving")
     parser.add_argument("--gpsdecode", default=shutil.which("gpsdecode"))
     parser.add_argument("--fixtures", default=os.environ.get(

@@ -1,6 +1,6 @@
 // Decoder throughput on the real captures of ../shared/fixtures: MB/s and messages/s per protocol.
 // Each fixture is repeated to about 8 MB so that one iteration is long enough to time.
-// The gpsd comparison (whole-process, same files) is scripts/bench-gpsd.sh.
+// The gpsd comparison (whole-process, same files, records printed) is scripts/bench-decode.py.
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
