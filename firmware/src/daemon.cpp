@@ -18,6 +18,7 @@
 #include <cstring>
 
 #include "arrival_envelope.hpp"
+#include "georef/core/decode/stream_counters.hpp"
 #include "georef/core/units.hpp"
 #include "georef/firmware/edge_fifo.hpp"
 #include "georef/firmware/eo_csv.hpp"
@@ -448,17 +449,12 @@ struct Daemon::State final : core::EoSink {
     const PipelineCounters& pc = pipeline.counters();
     const core::Georeferencer& g = pipeline.georeferencer();
     const core::ClockMapping clock = g.clock().map(hal::monotonic_ns());
-    const auto& dc = pipeline.decoders().decoders();
-    // The decoder that found the stream (most frames): the others skip every byte by design.
-    std::uint64_t frames = 0, crc = 0, skipped = 0;
-    for (std::size_t i = 0; i < dc.size(); ++i) {
-      const core::decode::DecoderCounters& k = dc.decoder(i).counters();
-      if (i == 0 || k.frames_accepted > frames) {
-        frames = k.frames_accepted;
-        crc = k.checksum_failures;
-        skipped = k.bytes_skipped;
-      }
-    }
+    // The counters of the decoder(s) that carry the navigation (the locked protocol), not of the
+    // decoder with most frames: on a u-blox port the NMEA decoder's rejects are UBX bytes.
+    const core::decode::StreamCounters sc =
+        core::decode::stream_counters(pipeline.decoders().decoders());
+    char protocols[64];
+    core::decode::format_protocols(sc, protocols, sizeof protocols);
     const double up_s = 1e-9 * static_cast<double>(hal::monotonic_ns() - start_mono_ns);
     const double cpu_s = cpu_seconds() - start_cpu_s;
     double user_s = 0.0, system_s = 0.0;
@@ -475,7 +471,7 @@ struct Daemon::State final : core::EoSink {
     }
     const int n = std::snprintf(
         out, capacity,
-        "up %.1f s; port %s, %" PRIu64 " bytes, %" PRIu64 " frames, %" PRIu64
+        "up %.1f s; port %s, %" PRIu64 " bytes, %s %s, %" PRIu64 " frames, %" PRIu64
         " checksum failures, %" PRIu64 " bytes skipped, %" PRIu64 " reopens; nav %s, %" PRIu64
         " samples (%" PRIu64 " rejected, %" PRIu64 " implausible, %" PRIu64
         " off the time line, %" PRIu64 " time jumps back, %" PRIu64 " forward); clock %s (%" PRIu64
@@ -490,7 +486,8 @@ struct Daemon::State final : core::EoSink {
         " empty), batch %.0f ms, %" PRIu64 " timed drains, %" PRIu64 " early drains, %" PRIu64
         " edge drains, %" PRIu64 " prompt windows, %" PRIu64 " quiet waits, %" PRIu64
         " line-buffer refills",
-        up_s, port_state, pc.bytes, frames, crc, skipped,
+        up_s, port_state, pc.bytes, sc.protocol_count > 1 ? "protocols" : "protocol", protocols,
+        sc.frames, sc.checksum_failures, sc.bytes_skipped,
         receiver ? receiver->counters().reopens : 0, core::to_string(pc.last_nav_status),
         pc.nav_samples, pc.nav_rejected, pc.nav_implausible, pc.nav_records_off_time_line,
         pc.receiver_time_jumps_back, pc.receiver_time_jumps_forward, core::to_string(clock.status),

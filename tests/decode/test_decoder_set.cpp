@@ -38,7 +38,8 @@ TEST_P(AutoSelection, LocksOntoTheFamilyAndGivesTheSameRecords) {
   EXPECT_TRUE(set->decoders().locked());
   EXPECT_EQ(sink.all, decode_all(c.own, bytes)) << c.fixture;
   // The decoder that found most frames is the port's protocol: no checksum failure in it. (The
-  // interleaved partner, NMEA beside UBX, sees '$' inside binary payloads and fails on those.)
+  // interleaved partner, NMEA beside UBX, sees '$' inside binary payloads; those are garbage to
+  // it, not failures: see the next check.)
   std::size_t leader = 0;
   for (std::size_t i = 1; i < set->decoders().size(); ++i) {
     if (set->decoders().decoder(i).counters().frames_accepted >
@@ -47,6 +48,11 @@ TEST_P(AutoSelection, LocksOntoTheFamilyAndGivesTheSameRecords) {
     }
   }
   EXPECT_EQ(set->decoders().decoder(leader).counters().checksum_failures, 0u);
+  for (std::size_t i = 0; i < set->decoders().size(); ++i) {
+    if (!set->decoders().active(i)) continue;
+    EXPECT_EQ(set->decoders().decoder(i).counters().checksum_failures, 0u)
+        << to_string(set->decoders().decoder(i).protocol()) << " on a clean capture";
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(

@@ -185,7 +185,8 @@ TEST(NmeaDecoderFixtures, Rst39Values) {
   // RMC 204132.00: 9.415 kn at 21.404 deg -> .chk speed 4.843 m/s, track 21.4040.
   ASSERT_EQ(rmc.size(), 4u);
   const NavRecord& v = *rmc[0];
-  EXPECT_EQ(v.fields, nav_field::kVelocity | nav_field::kStatus);
+  // Mode D: DGPS or (NMEA 2.3) RTK, no class of its own; the GGA of the epoch gives the status.
+  EXPECT_EQ(v.fields, nav_field::kVelocity);
   EXPECT_NEAR(std::hypot(v.v_n_mps.x(), v.v_n_mps.y()), 4.843, 5e-4);
   EXPECT_NEAR(deg(std::atan2(v.v_n_mps.y(), v.v_n_mps.x())), 21.4040, 5e-5);
   EXPECT_TRUE(std::isnan(v.v_n_mps.z()));  // NMEA has no vertical velocity

@@ -644,7 +644,8 @@ TEST(NovatelAscii, DocsInsstdevAndCorrectedMarkTimeAndMarkPos) {
   EXPECT_NEAR(p.solution.position.h_ell_m, 1057.5312 - 16.2713, 1e-4);
   EXPECT_NEAR(p.solution.position.lat_rad, 51.11638281392 * kDeg, deg_tol(11));
   EXPECT_NEAR(p.solution.sigmas.down_m, 2.6578, 5e-5);
-  EXPECT_EQ(p.solution.status, NavStatus::kGood);
+  // SOL_COMPUTED, SINGLE: an autonomous fix, degraded as GGA quality 1 (fix_status.hpp).
+  EXPECT_EQ(p.solution.status, NavStatus::kDegraded);
   EXPECT_EQ(p.solution.fields,
             nav_field::kPosition | nav_field::kPositionSigma | nav_field::kStatus);
 }

@@ -214,7 +214,9 @@ TEST(UbxFixture, NeoM8lValuesMatchGpsdChk) {
   EXPECT_NEAR(first.sigmas.north_m, 5.099, 1e-6);
   EXPECT_NEAR(first.sigmas.down_m, 11.285, 1e-6);
   EXPECT_EQ(first.fields & nav_field::kVelocity, 0u);  // HNR-PVT has no NED velocity
-  EXPECT_EQ(first.status, NavStatus::kGood);           // gpsFix 4 (GNSS + DR), gnssFixOK
+  // gpsFix 4 (GNSS + DR), gnssFixOK, and no carrier solution (no NAV-PVT before it says fixed):
+  // degraded, as GGA quality 1 (fix_status.hpp).
+  EXPECT_EQ(first.status, NavStatus::kDegraded);
   EXPECT_EQ(first.receiver_status, 0x1D04u);
 
   // First ATT: "time":"2024-01-30T15:31:52.100Z","heading":250.909,"pitch":8.748,"roll":-0.591
@@ -245,7 +247,7 @@ TEST(UbxFixture, NeoM8lValuesMatchGpsdChk) {
   // "speed":0.062 is the ground speed of velN -54, velE 30 mm/s.
   EXPECT_NEAR(std::hypot(pvt->v_n_mps.x(), pvt->v_n_mps.y()), 0.062, 0.5e-3);
   EXPECT_NE(pvt->fields & nav_field::kVelocity, 0u);
-  EXPECT_EQ(pvt->status, NavStatus::kGood);
+  EXPECT_EQ(pvt->status, NavStatus::kDegraded);  // fixType 4, flags 0x23: carrSoln none
   pvt = find_nav(s, 0x0107, gps(2299, 228732.0));
   ASSERT_NE(pvt, nullptr);
   EXPECT_NEAR(deg(pvt->position.lat_rad), 48.740966200, kLatLonTolDeg);
@@ -341,7 +343,7 @@ TEST(UbxFixture, PyubxSensorFusionFramesPerTypeAndConsistency) {
   EXPECT_NEAR(deg(pvat.position.lon_rad), -0.5732272, 1e-12);
   EXPECT_NEAR(pvat.position.h_ell_m, 82.729, 1e-9);
   EXPECT_EQ(pvat.fields & nav_field::kAttitude, nav_field::kAttitude);
-  EXPECT_EQ(pvat.status, NavStatus::kGood);
+  EXPECT_EQ(pvat.status, NavStatus::kDegraded);  // fixType 4, flags 0x3B: carrSoln none
   for (const NavRecord& r : s.navs) {
     if (r.message_id != 0x0105) continue;
     const NavRecord* same = find_nav(s, 0x0117, r.t_gps);
@@ -459,9 +461,11 @@ TEST(UbxFrames, NavPvtStatusMappingAndRawCode) {
   };
   const Case cases[] = {
       {0, 0x01, NavStatus::kInvalid, false}, {1, 0x01, NavStatus::kDegraded, true},
-      {2, 0x01, NavStatus::kDegraded, true}, {3, 0x01, NavStatus::kGood, true},
-      {4, 0x03, NavStatus::kGood, true},     {5, 0x01, NavStatus::kInvalid, false},
-      {3, 0x00, NavStatus::kInvalid, true}};
+      {2, 0x01, NavStatus::kDegraded, true}, {3, 0x01, NavStatus::kDegraded, true},
+      {4, 0x03, NavStatus::kDegraded, true}, {5, 0x01, NavStatus::kInvalid, false},
+      {3, 0x00, NavStatus::kInvalid, true},  {3, 0x81, NavStatus::kGood, true},
+      {4, 0x83, NavStatus::kGood, true},     {3, 0x41, NavStatus::kDegraded, true},
+      {2, 0x81, NavStatus::kDegraded, true}, {3, 0x80, NavStatus::kInvalid, true}};
   for (const Case& c : cases) {
     UbxDecoder d;
     const CapturingSink s =

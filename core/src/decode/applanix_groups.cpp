@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "applanix_wire.hpp"
+#include "georef/core/decode/fix_status.hpp"
 #include "georef/core/units.hpp"
 
 namespace georef::core::decode::applanix {
@@ -220,21 +221,7 @@ bool decode_frame(const std::uint8_t* frame, std::size_t size, bool is_group, Fr
 }
 
 NavStatus status_from_alignment(std::uint8_t alignment) {
-  switch (alignment) {
-    case 0:
-      return NavStatus::kGood;  // full navigation, user accuracies met
-    case 1:
-      return NavStatus::kDegraded;  // fine alignment, RMS heading < 15 deg
-    case 2:                         // GC CHI 2
-    case 3:                         // PC CHI 2
-    case 4:                         // GC CHI 1
-    case 5:                         // PC CHI 1
-    case 6:                         // coarse leveling
-    case 7:
-      return NavStatus::kAligning;  // initial solution assigned
-    default:
-      return NavStatus::kInvalid;  // 8 no valid solution, 0xFF invalid, undefined
-  }
+  return fix_status::applanix_alignment(alignment);
 }
 
 }  // namespace georef::core::decode::applanix

@@ -72,7 +72,7 @@ void NmeaDecoder::feed(const std::uint8_t* data, std::size_t size, RecordSink& s
       len_ += j - i;
       i = j;
       if (len_ >= config_.max_sentence_bytes) {
-        reject(counters_.oversize);
+        reject_candidate(counters_.oversize);
         continue;
       }
       if (i == size) break;
@@ -120,9 +120,9 @@ void NmeaDecoder::consume(std::uint8_t byte, RecordSink& sink) {
   if (is_terminator(byte)) {
     finish_candidate(sink);
   } else if (is_start(byte)) {
-    reject(counters_.checksum_failures);  // cut short: it never got to its checksum
+    reject_candidate(counters_.checksum_failures);  // cut short: it never got to its checksum
   } else if (len_ >= config_.max_sentence_bytes) {
-    reject(counters_.oversize);
+    reject_candidate(counters_.oversize);
   }
 }
 
@@ -139,11 +139,44 @@ void NmeaDecoder::reject(std::uint64_t& counter) {
   len_ = restart ? 1 : 0;
 }
 
+bool NmeaDecoder::sentence_like() const {
+  // The candidate's characters after the start: without the terminator or the next start
+  // character that ended it.
+  std::size_t end = len_;
+  if (end > 1 && (is_terminator(buf_[end - 1]) || is_start(buf_[end - 1]))) --end;
+  std::size_t address = 0;
+  while (1 + address < end) {
+    const std::uint8_t c = buf_[1 + address];
+    if (!((c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9'))) break;
+    ++address;
+  }
+  if (address < 2 || 1 + address >= end) return false;
+  if (buf_[1 + address] != ',' && buf_[1 + address] != '*') return false;
+  for (std::size_t i = 1 + address; i < end; ++i) {
+    if (buf_[i] < 0x20 || buf_[i] > 0x7E) return false;
+  }
+  return true;
+}
+
+void NmeaDecoder::reject_candidate(std::uint64_t& counter) {
+  if (sentence_like()) {
+    reject(counter);
+    return;
+  }
+  // Not a sentence: garbage from its start character on, as if it had never looked like one.
+  if (in_sync_) ++counters_.resyncs;
+  in_sync_ = false;
+  const bool restart = len_ > 1 && is_start(buf_[len_ - 1]);
+  skip_bytes(restart ? len_ - 1 : len_);
+  if (restart) buf_[0] = buf_[len_ - 1];
+  len_ = restart ? 1 : 0;
+}
+
 void NmeaDecoder::finish_candidate(RecordSink& sink) {
   const std::size_t end = len_ - 1;  // the terminator
   // "$" + address + "*hh": the checksum is the last thing before the line end.
   if (end < 5 || buf_[end - 3] != '*') {
-    reject(counters_.checksum_failures);  // no checksum: not accepted (see the header)
+    reject_candidate(counters_.checksum_failures);  // no checksum: not accepted (the header)
     return;
   }
   const int hi = hex_value(buf_[end - 2]);
@@ -151,7 +184,7 @@ void NmeaDecoder::finish_candidate(RecordSink& sink) {
   std::uint8_t sum = 0;
   for (std::size_t i = 1; i < end - 3; ++i) sum = static_cast<std::uint8_t>(sum ^ buf_[i]);
   if (hi < 0 || lo < 0 || sum != hi * 16 + lo) {
-    reject(counters_.checksum_failures);
+    reject_candidate(counters_.checksum_failures);
     return;
   }
   Outcome outcome = Outcome::kMalformed;

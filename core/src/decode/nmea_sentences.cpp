@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "georef/core/decode/fix_status.hpp"
 #include "georef/core/decode/nmea_decoder.hpp"
 #include "georef/core/units.hpp"
 #include "nmea_fields.hpp"
@@ -15,40 +16,10 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
 constexpr double kKnotToMps = 1852.0 / 3600.0;  // international knot, exact
 
-NavStatus gga_quality_status(std::uint32_t quality) {
-  switch (quality) {
-    case 4:
-      return NavStatus::kGood;  // RTK fixed
-    case 1:                     // SPS
-    case 2:                     // DGPS
-    case 3:                     // PPS
-    case 5:                     // RTK float
-    case 6:                     // dead reckoning
-    case 9:
-      return NavStatus::kDegraded;  // SBAS (some receivers)
-    default:
-      return NavStatus::kInvalid;  // 0 invalid, 7 manual, 8 simulator
-  }
-}
-
+// The status mappings are fix_status.hpp's (one table for every protocol).
 NavStatus pashr_status(PashrDialect dialect, std::uint32_t gnss, std::uint32_t ins) {
-  if (dialect == PashrDialect::kTrimble) {
-    switch (ins) {
-      case 1:
-        return NavStatus::kAligning;  // coarse leveling
-      case 0:                         // GPS only
-      case 2:                         // degraded
-      case 3:
-        return NavStatus::kDegraded;  // aligned, not yet full navigation
-      case 4:
-        return NavStatus::kGood;  // full navigation
-      default:
-        return NavStatus::kInvalid;
-    }
-  }
-  if (ins == 0) return NavStatus::kAligning;
-  if (ins == 1) return gnss == 2 ? NavStatus::kGood : NavStatus::kDegraded;
-  return NavStatus::kInvalid;
+  return dialect == PashrDialect::kTrimble ? fix_status::nmea_pashr_trimble(ins)
+                                           : fix_status::nmea_pashr_two_level(gnss, ins);
 }
 
 bool one_of(const NmeaField& f, const char* chars) {
@@ -98,7 +69,7 @@ NmeaDecoder::Outcome NmeaDecoder::decode_gga(const NmeaFields& f, RecordSink& si
     stamp(r, timing.stamp);
   }
   r.fields = nav_field::kStatus;
-  r.status = gga_quality_status(quality);
+  r.status = fix_status::nmea_gga_quality(quality);
   r.receiver_status = static_cast<std::uint16_t>(quality);
   if (vlat == NmeaValue::kOk) {
     const double separation =
@@ -166,17 +137,17 @@ NmeaDecoder::Outcome NmeaDecoder::decode_rmc(const NmeaFields& f, RecordSink& si
     if (dated) observe_date(own_days, timing);
     stamp(r, timing.stamp);
   }
-  r.fields = nav_field::kStatus;
   const char mode_char = mode.empty() ? '\0' : mode.p[0];
-  if (!active || mode_char == 'N' || mode_char == 'M' || mode_char == 'S') {
-    r.status = NavStatus::kInvalid;
-  } else {
-    r.status = mode_char == 'R' ? NavStatus::kGood : NavStatus::kDegraded;
+  // A status only where the RMC says the class of its fix (fix_status.hpp); else the GGA does.
+  NavStatus status = NavStatus::kDegraded;
+  if (fix_status::nmea_rmc(active ? 'A' : 'V', mode_char, status)) {
+    r.fields = nav_field::kStatus;
+    r.status = status;
   }
   r.receiver_status = static_cast<std::uint16_t>((f[2].p[0] << 8) | mode_char);
   // Velocity over ground; a course is needed unless the speed is zero (receivers leave the
   // course empty when standing still).
-  if (r.status != NavStatus::kInvalid && vsog == NmeaValue::kOk &&
+  if (status != NavStatus::kInvalid && vsog == NmeaValue::kOk &&
       (vcog == NmeaValue::kOk || sog == 0.0)) {
     const double speed = sog * kKnotToMps;
     const double course = vcog == NmeaValue::kOk ? deg_to_rad(cog) : 0.0;
@@ -296,9 +267,7 @@ NmeaDecoder::Outcome NmeaDecoder::decode_ths(const NmeaFields& f, RecordSink& si
   stamp(r, epoch_);
   r.fields = nav_field::kStatus;
   r.receiver_status = static_cast<std::uint16_t>(mode);
-  r.status = mode == 'A'   ? NavStatus::kGood
-             : mode == 'E' ? NavStatus::kDegraded
-                           : NavStatus::kInvalid;
+  r.status = fix_status::nmea_ths_mode(mode);
   if (r.status != NavStatus::kInvalid && vh == NmeaValue::kOk) {
     r.fields |= nav_field::kHeading;
     r.attitude.heading_rad = deg_to_rad(heading);

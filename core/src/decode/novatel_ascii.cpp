@@ -5,6 +5,7 @@
 #include <initializer_list>
 #include <string_view>
 
+#include "georef/core/decode/fix_status.hpp"
 #include "georef/core/decode/novatel_crc.hpp"
 #include "georef/core/decode/novatel_decoder.hpp"
 #include "georef/core/gps_week.hpp"
@@ -159,7 +160,13 @@ bool read_pvax(const std::string_view* f, novatel::InsPvax& v) {
 // height sigma, station id, ... (21 fields).
 bool read_mark_pos(const std::string_view* f, novatel::MarkPos& v) {
   v.sol_status = enum_code(f[0], kSolStatus);
-  v.pos_type = f[1] == "NONE" || f[1] == "0" ? 0u : novatel::kUnknownCode;
+  // The name, or its number where a receiver prints one ("0"); neither: not a known type.
+  std::uint32_t code = 0;
+  if (fix_status::novatel_position_type_from_name(f[1], code)) {
+    v.pos_type = code;
+  } else {
+    v.pos_type = f[1] == "0" ? 0u : novatel::kUnknownCode;
+  }
   return doubles(f, 2, {&v.lat_deg, &v.lon_deg, &v.msl_height_m, &v.undulation_m}) &&
          doubles(f, 7, {&v.sigma_lat_m, &v.sigma_lon_m, &v.sigma_height_m});
 }

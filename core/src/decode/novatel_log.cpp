@@ -4,6 +4,7 @@
 #include <initializer_list>
 #include <optional>
 
+#include "georef/core/decode/fix_status.hpp"
 #include "georef/core/gps_week.hpp"
 #include "georef/core/units.hpp"
 
@@ -140,23 +141,7 @@ bool time_status_valid(std::uint32_t status) {
 }
 
 NavStatus nav_status_from_ins(std::uint32_t ins_status) {
-  switch (ins_status) {
-    case 3:
-      return NavStatus::kGood;  // INS_SOLUTION_GOOD
-    case 2:                     // INS_HIGH_VARIANCE
-    case 6:                     // INS_SOLUTION_FREE
-    case 7:
-      return NavStatus::kDegraded;  // INS_ALIGNMENT_COMPLETE
-    case 1:                         // INS_ALIGNING
-    case 8:                         // DETERMINING_ORIENTATION
-    case 9:                         // WAITING_INITIALPOS
-    case 10:                        // WAITING_AZIMUTH
-    case 11:                        // INITIALIZING_BIASES
-    case 12:
-      return NavStatus::kAligning;  // MOTION_DETECT
-    default:
-      return NavStatus::kInvalid;  // 0 INS_INACTIVE, anything unknown
-  }
+  return fix_status::novatel_ins(ins_status);
 }
 
 bool make_inspva(const LogHeader& header, const InsPva& log, NavRecord& out) {
@@ -246,9 +231,7 @@ bool make_mark_pos(const LogHeader& header, const MarkPos& log, EventMark& out, 
   s.sigmas.north_m = static_cast<float>(log.sigma_lat_m);
   s.sigmas.east_m = static_cast<float>(log.sigma_lon_m);
   s.sigmas.down_m = static_cast<float>(log.sigma_height_m);
-  // A computed solution of any position type is "good": its accuracy is in the sigmas.
-  s.status =
-      log.sol_status == kSolComputed && log.pos_type != 0 ? NavStatus::kGood : NavStatus::kInvalid;
+  s.status = fix_status::novatel_position(log.sol_status, log.pos_type);
   s.receiver_status = static_cast<std::uint16_t>(log.sol_status & 0xFFFFu);
   s.fields = nav_field::kPosition | nav_field::kPositionSigma | nav_field::kStatus;
   out.has_position = true;

@@ -3,6 +3,7 @@
 // whole payload before it emits anything, so a malformed frame leaves no trace but its count.
 #include <limits>
 
+#include "georef/core/decode/fix_status.hpp"
 #include "georef/core/decode/ubx_decoder.hpp"
 #include "georef/core/gps_week.hpp"
 #include "georef/core/units.hpp"
@@ -41,21 +42,6 @@ NavRecord make_record(std::uint32_t message_id) {
   r.message_id = message_id;
   r.sigmas = NavSigmas{kNaN, kNaN, kNaN, kNaN, kNaN, kNaN, kNaN, kNaN, kNaN};
   return r;
-}
-
-// fixType + flags bit 0 gnssFixOK -> NavStatus (table in ubx_decoder.hpp).
-NavStatus fix_status(std::uint8_t fix_type, std::uint8_t flags) {
-  if ((flags & 0x01u) == 0) return NavStatus::kInvalid;
-  switch (fix_type) {
-    case 3:
-    case 4:
-      return NavStatus::kGood;
-    case 1:
-    case 2:
-      return NavStatus::kDegraded;
-    default:
-      return NavStatus::kInvalid;
-  }
 }
 
 bool has_position(std::uint8_t fix_type) {
@@ -127,6 +113,21 @@ UbxDecoder::TowTime UbxDecoder::resolve_tow(std::uint32_t itow_ms, const UtcFiel
   return out;
 }
 
+void UbxDecoder::remember_carrier(std::uint8_t flags, GpsTime t) {
+  have_carrier_ = true;
+  carrier_ = fix_status::ubx_carrier_solution(flags);
+  carrier_t_ = t;
+}
+
+std::uint8_t UbxDecoder::carrier_at(GpsTime t) const {
+  // 2 s: the next NAV-PVT at the slowest usual rate (1 Hz) and a missed one; older than that, the
+  // carrier solution may have changed unseen.
+  constexpr std::int64_t kMaxAgeNs = 2 * kNsPerSecond;
+  if (!have_carrier_) return fix_status::kUbxCarrierNone;
+  const std::int64_t age_ns = t.ns - carrier_t_.ns;
+  return age_ns >= -kMaxAgeNs && age_ns <= kMaxAgeNs ? carrier_ : fix_status::kUbxCarrierNone;
+}
+
 void UbxDecoder::emit_nav(const NavRecord& record, Stream stream, RecordSink& sink) {
   if (have_last_[stream] && record.t_gps <= last_[stream]) ++counters_.out_of_order_times;
   have_last_[stream] = true;
@@ -151,7 +152,9 @@ UbxDecoder::Outcome UbxDecoder::on_nav_pvt(const std::uint8_t* p, RecordSink& si
   NavRecord r = make_record(0x0107);
   r.t_gps = tow.t;
   r.time_valid = (p[11] & 0x02u) != 0;  // validTime
-  r.status = fix_status(fix_type, flags);
+  r.status =
+      fix_status::ubx_fix(fix_type, (flags & 0x01u) != 0, fix_status::ubx_carrier_solution(flags));
+  remember_carrier(flags, r.t_gps);
   r.receiver_status = static_cast<std::uint16_t>(fix_type | (flags << 8));
   r.fields = nav_field::kStatus;
   if (has_position(fix_type)) {
@@ -178,7 +181,9 @@ UbxDecoder::Outcome UbxDecoder::on_nav_pvat(const std::uint8_t* p, RecordSink& s
   NavRecord r = make_record(0x0117);
   r.t_gps = tow.t;
   r.time_valid = (valid & 0x02u) != 0;
-  r.status = fix_status(fix_type, flags);
+  r.status =
+      fix_status::ubx_fix(fix_type, (flags & 0x01u) != 0, fix_status::ubx_carrier_solution(flags));
+  remember_carrier(flags, r.t_gps);
   r.receiver_status = static_cast<std::uint16_t>(fix_type | (flags << 8));
   r.fields = nav_field::kStatus;
   if (has_position(fix_type)) {
@@ -293,7 +298,7 @@ UbxDecoder::Outcome UbxDecoder::on_hnr_pvt(const std::uint8_t* p, RecordSink& si
   NavRecord r = make_record(0x2800);
   r.t_gps = tow.t;
   r.time_valid = (flags & 0x0Cu) == 0x0Cu;  // WKNSET && TOWSET
-  r.status = fix_status(fix_type, flags);
+  r.status = fix_status::ubx_fix(fix_type, (flags & 0x01u) != 0, carrier_at(r.t_gps));
   r.receiver_status = static_cast<std::uint16_t>(fix_type | (flags << 8));
   r.fields = nav_field::kStatus;
   if (has_position(fix_type)) set_position(r, lat, lon, i32(p, 28), u32(p, 52), u32(p, 56));

@@ -1,12 +1,12 @@
 // NMEA 0183 decoder: GGA, RMC, ZDA, GST, HDT, THS and the attitude form of $PASHR.
 //
-// Sources (docs/protocols.md lists them per protocol): gpsd www/NMEA.adoc ("NMEA Revealed", E. S. Raymond)
-// for the framing and the standard sentences; gpsd gpsd/packet.c nmea_checksum (8-bit XOR of the
-// characters between '$'/'!' and '*', two hex digits, lower case accepted) and include/gpsd.h
-// (NMEA_MAX, real sentences up to 130 characters); gpsd drivers/driver_nmea0183.c processPASHR
-// (Ashtech $PASHR,<alpha>... versus attitude $PASHR,<time>,<heading>,T,...: field 3 == "T");
-// Trimble help "NMEA-0183 message: PASHR" (fields 1-11, GNSS quality 0-6, IMU alignment 0-4) and
-// NovAtel OEM7 "PASHR" log (GPS quality 0 none / 1 non-RTK / 2 RTK fixed, INS flag 0/1).
+// Sources (docs/protocols.md lists them per protocol): gpsd www/NMEA.adoc ("NMEA Revealed", E. S.
+// Raymond) for the framing and the standard sentences; gpsd gpsd/packet.c nmea_checksum (8-bit XOR
+// of the characters between '$'/'!' and '*', two hex digits, lower case accepted) and
+// include/gpsd.h (NMEA_MAX, real sentences up to 130 characters); gpsd drivers/driver_nmea0183.c
+// processPASHR (Ashtech $PASHR,<alpha>... versus attitude $PASHR,<time>,<heading>,T,...: field 3 ==
+// "T"); Trimble help "NMEA-0183 message: PASHR" (fields 1-11, GNSS quality 0-6, IMU alignment 0-4)
+// and NovAtel OEM7 "PASHR" log (GPS quality 0 none / 1 non-RTK / 2 RTK fixed, INS flag 0/1).
 //
 // Framing. A sentence runs from '$' (or '!') to the first CR or LF and must end in "*hh"; at most
 // NmeaConfig::max_sentence_bytes bytes including the start character and the terminator (the
@@ -15,6 +15,12 @@
 // error would be accepted). The CR/LF after an accepted sentence counts as part of its frame.
 // Since '$' and '!' never occur inside a sentence, a new start character ends a candidate: it is
 // rejected and the scan restarts at that character, which is "skip one byte and rescan" here.
+// A rejected candidate counts as a checksum failure (or as oversize) only if it has the shape of
+// a sentence: printable ASCII after the start character, beginning with an address of at least
+// two letters or digits followed by ',' or '*'. Otherwise its start character was just a '$' or
+// '!' byte among binary data -- on a u-blox port every UBX frame holding a 0x24 byte starts one --
+// and its bytes are skipped as garbage (a resync only if the decoder was in sync), so that the
+// failures count damaged sentences, not the binary protocol interleaved with them.
 // After the checksum, a frame whose characters or fields are impossible is counted malformed and
 // its bytes are skipped; a frame of another type (GSV, GSA, VTG, PSTI, AIS '!' ...) or of another
 // talker is counted as unknown. Talkers decoded: GP, GL, GA, GB, BD, GQ, GN, GI (NavIC/IRNSS),
@@ -25,15 +31,17 @@
 //   GGA   -> NavRecord kPosition | kStatus. h_ell = MSL altitude + geoid separation (field 11); a
 //            GGA without geoid separation uses NmeaConfig::fallback_geoid_separation_m, and if that
 //            is NaN (the default) h_ell_m is NaN: this decoder has no geoid model.
-//            Status from the quality field: 4 RTK fixed -> kGood; 1 SPS, 2 DGPS, 3 PPS, 5 RTK
-//            float, 6 dead reckoning, 9 SBAS -> kDegraded; 0 invalid, 7 manual, 8 simulator ->
-//            kInvalid. receiver_status = quality.
+//            Status from the quality field (fix_status.hpp): 4 RTK fixed -> kGood; 1 SPS, 2 DGPS, 3
+//            PPS, 5 RTK float, 6 dead reckoning, 9 SBAS -> kDegraded; 0 invalid, 7 manual, 8
+//            simulator -> kInvalid. receiver_status = quality.
 //   RMC   -> NavRecord kVelocity (only with status A, and a course or zero speed) | kStatus:
 //            v_n = (SOG cos COG, SOG sin COG, NaN): NMEA gives no vertical velocity, so v_d is NaN.
-//            RMC carries no height, so it gives no position (GGA does). Status: V -> kInvalid;
-//            A with FAA mode R -> kGood, N/M/S -> kInvalid, otherwise (A, D, P, F, E, none) ->
-//            kDegraded. receiver_status = status char << 8 | mode char. Its date (ddmmyy, years
-//            80-99 -> 1980-1999, 00-79 -> 2000-2079) becomes the decoder's date (see Time).
+//            RMC carries no height, so it gives no position (GGA does). Status (kStatus only where
+//            the RMC says its fix class, fix_status.hpp): V -> kInvalid; A with FAA mode R ->
+//            kGood, A/P/F/E -> kDegraded, N/M/S -> kInvalid; mode D (NMEA 2.3 receivers send it
+//            for RTK too) or none -> no kStatus, the epoch's GGA says. receiver_status = status
+//            char << 8 | mode char. Its date (ddmmyy, years 80-99 -> 1980-1999, 00-79 -> 2000-2079)
+//            becomes the decoder's date (see Time).
 //   ZDA   -> TimeFix (utc_offset_valid = false: the offset is this decoder's LeapSeconds table,
 //            not the receiver's) and the decoder's date.
 //   GST   -> NavRecord kPositionSigma: north/east/down = latitude/longitude/altitude 1-sigma [m].
@@ -155,6 +163,10 @@ class NmeaDecoder final : public Decoder {
   void consume(std::uint8_t byte, RecordSink& sink);
   void finish_candidate(RecordSink& sink);
   void reject(std::uint64_t& counter);
+  /// A candidate that failed its checksum or ran too long: counted in `counter` only if it has
+  /// the shape of a sentence (sentence_like), else its bytes are garbage like any other.
+  void reject_candidate(std::uint64_t& counter);
+  [[nodiscard]] bool sentence_like() const;
   void skip_bytes(std::size_t n);
   Outcome decode(const char* body, std::size_t size, RecordSink& sink);
   Outcome decode_gga(const NmeaFields& f, RecordSink& sink);

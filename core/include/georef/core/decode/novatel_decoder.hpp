@@ -50,7 +50,8 @@
 //    MARK4TIME (1076), 40 B -> EventMark input 1..4 at the body's week + seconds (10 ns).
 //  * MARKPOS (181), MARK2POS (615), MARK3POS (1738), MARK4POS (1739), BESTPOS layout 72 B ->
 //    EventMark with solution: antenna position (MSL + undulation), position sigmas, status
-//    kGood for SOL_COMPUTED with a position type other than NONE, else kInvalid (raw solution
+//    from the solution status and position type (fix_status::novatel_position: RTK fixed types
+//    kGood, other computed types kDegraded, NONE / FIXEDPOS / not computed kInvalid; raw solution
 //    status in receiver_status); time from the header (the mark time, to 1 ms).
 //  * MARK1PVA (1067), MARK2PVA (1068), MARK3PVA (1118), MARK4PVA (1119), INSPVA layout 88 B ->
 //    EventMark with solution (position, velocity, attitude, INS status) at the body's time.
@@ -65,7 +66,7 @@
 // aerospace sequence of docs/frames.md, so the three angles are taken over as they are. They
 // refer to the SPAN vehicle frame (or the IMU body frame when no vehicle rotation is set).
 //
-// INS status -> NavStatus (raw code in receiver_status):
+// INS status -> NavStatus (fix_status::novatel_ins; raw code in receiver_status):
 //   3 INS_SOLUTION_GOOD                                                   -> kGood
 //   2 INS_HIGH_VARIANCE, 6 INS_SOLUTION_FREE, 7 INS_ALIGNMENT_COMPLETE    -> kDegraded
 //   1 INS_ALIGNING, 8 DETERMINING_ORIENTATION, 9 WAITING_INITIALPOS,

@@ -39,12 +39,14 @@
 //    accelerations have no place in a NavRecord). Everything else (MON, ESF-MEAS/STATUS/ALG,
 //    NAV-COV, zero-length polls, ...) is accepted and counted in unknown_messages.
 //
-// Status (NavRecord::status, with kStatus): from fixType and flags bit 0 gnssFixOK:
+// Status (NavRecord::status, with kStatus): fix_status::ubx_fix (the one table of every protocol,
+// docs/protocols.md) from fixType, flags bit 0 gnssFixOK and flags bits 6-7 carrSoln:
 //    gnssFixOK clear, or fixType 0 (no fix), 5 (time only) or > 5  -> kInvalid
 //    fixType 1 (dead reckoning only) or 2 (2-D)                  -> kDegraded
-//    fixType 3 (3-D) or 4 (GNSS + dead reckoning)                -> kGood
-//  u-blox has no alignment state in these messages; kAligning is never produced.
-//  receiver_status = fixType | flags << 8 (the raw bytes).
+//    fixType 3 (3-D) or 4 (GNSS + dead reckoning), carrSoln fixed -> kGood, else kDegraded
+//  HNR-PVT has no carrSoln: it takes that of the last NAV-PVT / NAV-PVAT within 2 s of its own
+//  time (none: not fixed). u-blox has no alignment state in these messages; kAligning is never
+//  produced. receiver_status = fixType | flags << 8 (the raw bytes).
 //
 // Time: every record is tagged with iTOW (ms, the GPS time of week of the navigation epoch)
 // in the full GPS week. iTOW is what ties the messages of one epoch together (NAV-PVT, NAV-ATT,
@@ -151,6 +153,8 @@ class UbxDecoder final : public Decoder {
   static UtcFields utc_fields(const std::uint8_t* p, std::size_t at, std::uint8_t valid);
   TowTime resolve_tow(std::uint32_t itow_ms, const UtcFields* utc);
   void emit_nav(const NavRecord& record, Stream stream, RecordSink& sink);
+  void remember_carrier(std::uint8_t flags, GpsTime t);
+  [[nodiscard]] std::uint8_t carrier_at(GpsTime t) const;
 
   UbxDecoderConfig config_;
   UbxMessageCounts counts_;
@@ -168,6 +172,11 @@ class UbxDecoder final : public Decoder {
   std::array<GpsTime, kStreamCount> last_{};
   bool have_mark_count_ = false;
   std::uint16_t mark_count_ = 0;
+  // The carrier solution (carrSoln) of the last NAV-PVT / NAV-PVAT and its epoch: HNR-PVT, the
+  // high-rate output of the same solution, has no carrSoln of its own.
+  bool have_carrier_ = false;
+  std::uint8_t carrier_ = 0;
+  GpsTime carrier_t_;
 };
 
 }  // namespace georef::core::decode
