@@ -11,7 +11,7 @@ packages=(
   libcli11-dev libserialport-dev libgpiod-dev pps-tools socat
   libtomlplusplus-dev libsystemd-dev libsuitesparse-dev libceres-dev valgrind chromium
   libproj-dev proj-data proj-bin libcsv-dev libexiv2-dev libpugixml-dev libimage-exiftool-perl libjpeg-turbo-progs ccache
-  stress-ng python3
+  stress-ng python3 time
 )
 
 missing=()
