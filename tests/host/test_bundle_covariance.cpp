@@ -12,6 +12,7 @@
 #include "georef/core/rotation.hpp"
 #include "georef/core/units.hpp"
 #include "georef/host/bundle/solver.hpp"
+#include "reduced_system.hpp"
 
 namespace gb = georef::host::bundle;
 namespace gt = georef::host::bundle::testing;
@@ -379,4 +380,39 @@ TEST(BundleCovariance, KeptFactorAfterTheSelectedInversionSolvesAgain) {
   const std::vector<gb::Matrix6d> q = c.pose_functional_covariance->blocks({{0, 0}});
   ASSERT_EQ(q.size(), 1u);
   EXPECT_LT((q[0] - c.cov_pose[0]).norm(), 1e-9 * c.cov_pose[0].norm());
+}
+
+// Two workers (factorisation and selected inversion over disjoint subtrees) against one: the
+// same estimates and covariances to rounding. The threshold is lowered so that this small block
+// takes the two-worker path, and raised so that it does not.
+TEST(BundleCovariance, TwoWorkersAgreeWithOne) {
+  namespace gd = georef::host::bundle::detail;
+  gt::BlockSpec spec;
+  spec.strips = 5;
+  spec.images_per_strip = 10;
+  spec.point_spacing_m = 300.0;
+  spec.image_noise = true;
+  spec.seed = 12;
+  const gt::Block b = gt::make_block(spec);
+  const gb::Problem problem = gt::to_problem(b, b.truth_poses);
+  gd::ReducedCameraSystem::set_min_parallel_work(0.0);
+  const gb::Solution two = gb::solve(problem, {});
+  gd::ReducedCameraSystem::set_min_parallel_work(1e300);
+  const gb::Solution one = gb::solve(problem, {});
+  gd::ReducedCameraSystem::set_min_parallel_work(gd::ReducedCameraSystem::kDefaultMinParallelWork);
+  ASSERT_EQ(two.termination, gb::Termination::kConverged) << two.message;
+  ASSERT_EQ(one.termination, gb::Termination::kConverged) << one.message;
+  EXPECT_EQ(two.iterations, one.iterations);
+  for (std::size_t i = 0; i < one.poses.size(); ++i) {
+    EXPECT_LT((two.poses[i].p_c_L - one.poses[i].p_c_L).norm(), 1e-9) << "image " << i;
+    EXPECT_LT((two.poses[i].R_L_c - one.poses[i].R_L_c).norm(), 1e-12) << "image " << i;
+    EXPECT_LT((two.cov_pose[i] - one.cov_pose[i]).norm(), 1e-10 * one.cov_pose[i].norm())
+        << "image " << i;
+  }
+  for (std::size_t j = 0; j < one.points_L.size(); ++j) {
+    EXPECT_LT((two.points_L[j] - one.points_L[j]).norm(), 1e-9) << "point " << j;
+    EXPECT_LT((two.cov_point_L_m2[j] - one.cov_point_L_m2[j]).norm(),
+              1e-10 * one.cov_point_L_m2[j].norm())
+        << "point " << j;
+  }
 }

@@ -7,6 +7,7 @@
 
 #include <Eigen/Cholesky>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -184,7 +185,14 @@ std::vector<int> block_positions(const cholmod_factor& L, std::size_t n_blocks) 
   return pos;
 }
 
+// The work (supernode flops, as split_subtrees weighs them) from which two workers are used.
+std::atomic<double> g_min_parallel_work{ReducedCameraSystem::kDefaultMinParallelWork};
+
 }  // namespace
+
+void ReducedCameraSystem::set_min_parallel_work(double work) {
+  g_min_parallel_work = work;
+}
 
 struct ReducedCameraSystem::Impl {
   cholmod_common common{};
@@ -510,7 +518,13 @@ void ReducedCameraSystem::Impl::allocate_factor_values() {
       work[sn] = c * (c * c + r * c + r * r);
       if (nsrow > nc) parent[sn] = col_super[static_cast<std::size_t>(Ls[pi[sn] + nc])];
     }
-    const int workers = std::thread::hardware_concurrency() >= 2 ? 2 : 1;
+    // A second worker costs a thread start per call (tens of us): only for systems whose
+    // factorisation takes milliseconds (the many small solves of two-step-corr's noise-model
+    // estimate, of a 144-image block's Monte Carlo runs, stay on one).
+    double total = 0.0;
+    for (const double w : work) total += w;
+    const int workers =
+        total >= g_min_parallel_work.load() && std::thread::hardware_concurrency() >= 2 ? 2 : 1;
     split = split_subtrees(parent, work, workers);
   }
   map.assign(n, -1);

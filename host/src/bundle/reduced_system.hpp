@@ -52,6 +52,12 @@ class ReducedCameraSystem {
   /// Block (i, k) of S^-1 (rows of block i, columns of block k); (i, k) must be in S's pattern.
   [[nodiscard]] Matrix6d inverse_block(std::uint32_t i, std::uint32_t k) const;
 
+  /// Systems whose factorisation weighs at least this (supernode flops) use two workers when the
+  /// machine has two cores (set_pattern decides); below it a thread start would cost more than
+  /// it saves. Tests lower it to run the two-worker path on small blocks. Process-wide.
+  static constexpr double kDefaultMinParallelWork = 2e7;
+  static void set_min_parallel_work(double work);
+
   /// Figures of the factor, for the benchmark and the docs.
   [[nodiscard]] double factor_nonzeros() const;
   [[nodiscard]] double factor_flops() const;
