@@ -308,6 +308,9 @@ Capture read_capture(const std::string& path, std::uint16_t port) {
   if (is_packet_capture(path)) {
     const MappedFile file(path);
     const Bytes d = file.bytes();
+    // The magic was there when is_packet_capture looked: a pipe (nothing to map) or a file cut
+    // since then has none now.
+    if (d.size() < 4) throw CaptureError(path + ": not a regular capture file (nothing to map)");
     std::uint32_t magic;
     std::memcpy(&magic, d.data(), 4);
     if (magic == 0x0A0D0D0A) {
